@@ -1,0 +1,29 @@
+"""TorchRL transforms that turn the raw sensor data of a navigation env into observations.
+
+Each transform can be used alone in any TorchRL pipeline (see docs/transforms.md);
+:func:`build_observation_transforms` composes them for one of the paper's seven variants.
+
+Examples:
+    >>> from tentarl.transforms import SkipFrameStack, LaserScan
+    >>> SkipFrameStack(5, 5, layout="channels").history_length
+    21
+"""
+
+from tentarl.transforms.frame_stack import LAYOUTS, SkipFrameStack
+from tentarl.transforms.laser import LaserImage, LaserRings, LaserScan, laser_image, laser_rings, normalize_scan, ring_edges
+from tentarl.transforms.robot_state import PreviousAction, TargetObservation, goal_in_robot_frame
+
+__all__ = [
+    "LAYOUTS",
+    "SkipFrameStack",
+    "TargetObservation",
+    "PreviousAction",
+    "goal_in_robot_frame",
+    "LaserScan",
+    "LaserImage",
+    "LaserRings",
+    "normalize_scan",
+    "laser_image",
+    "laser_rings",
+    "ring_edges",
+]

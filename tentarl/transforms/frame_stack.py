@@ -1,0 +1,165 @@
+"""Frame stacking with a skip: ``n_stack`` frames taken every ``n_skip`` steps (METHOD 5)."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.data import Composite
+from torchrl.envs.transforms import Transform
+
+from tentarl.transforms._utils import leaf_spec, reset_mask, unbounded_like
+
+__all__ = ["SkipFrameStack", "LAYOUTS"]
+
+Layout = Literal["flat", "channels", "image"]
+LAYOUTS: tuple[str, ...] = ("flat", "channels", "image")
+
+
+class SkipFrameStack(Transform):
+    """Stacks the frames ``t - (n_stack - 1) n_skip, ..., t - n_skip, t`` of one observation.
+
+    The transform holds, per world, a history of the last ``(n_stack - 1) * n_skip + 1``
+    frames (oldest first) in a registered buffer, so ``.to(device)`` and ``state_dict()`` carry
+    it. At a (partial) reset the history of every world named by the ``"_reset"`` mask is
+    filled with its first frame; other worlds keep theirs. The stacked frames are written in
+    one of three layouts:
+
+    - ``"flat"``: ``[*batch, n_stack * F]`` (for fully connected networks);
+    - ``"channels"``: ``[*batch, n_stack, F]`` (Conv1d; frames are channels). A frame with
+      several dimensions ``[C, ...]`` gives ``[*batch, n_stack * C, ...]``;
+    - ``"image"``: ``[*batch, 1, n_stack, F]`` (Conv2d over a one-channel image; 1-D frames only).
+
+    Args:
+        n_stack: number of frames kept in the output (>= 1).
+        n_skip: steps between two kept frames (>= 1); ``n_skip = 1`` is a plain frame stack.
+        layout: ``"flat"``, ``"channels"`` or ``"image"``.
+        in_key: the observation to stack.
+        out_key: where the stack goes (defaults to ``f"{in_key}_stack"``).
+
+    Examples:
+        >>> import torch
+        >>> from tensordict import TensorDict
+        >>> from tentarl.transforms import SkipFrameStack
+        >>> t = SkipFrameStack(3, 2, layout="channels", in_key="obs", out_key="stack")
+        >>> td = TensorDict({"obs": torch.zeros(2, 4)}, batch_size=[2])
+        >>> out = t._reset(td, td.clone())           # both worlds start from frame 0
+        >>> for step in range(1, 5):
+        ...     out = t._call(TensorDict({"obs": torch.full((2, 4), float(step))}, [2]))
+        >>> out["stack"][0, :, 0].tolist()             # frames t-4, t-2, t
+        [0.0, 2.0, 4.0]
+        >>> reset = TensorDict({"_reset": torch.tensor([[True], [False]])}, [2])
+        >>> out = t._reset(reset, TensorDict({"obs": torch.full((2, 4), 9.0)}, [2]))
+        >>> out["stack"][0, :, 0].tolist(), t.history[1, :, 0].tolist()
+        ([9.0, 9.0, 9.0], [0.0, 1.0, 2.0, 3.0, 4.0])
+    """
+
+    def __init__(
+        self,
+        n_stack: int,
+        n_skip: int = 1,
+        *,
+        layout: Layout = "flat",
+        in_key: str | tuple[str, ...] = "occupancy",
+        out_key: str | tuple[str, ...] | None = None,
+    ) -> None:
+        for name, value in (("n_stack", n_stack), ("n_skip", n_skip)):
+            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+                raise ValueError(f"SkipFrameStack: {name} must be an int >= 1, got {value!r}")
+        if layout not in LAYOUTS:
+            raise ValueError(f"SkipFrameStack: unknown layout {layout!r}; known: {list(LAYOUTS)}")
+        if out_key is None:
+            out_key = f"{in_key}_stack" if isinstance(in_key, str) else (*in_key[:-1], f"{in_key[-1]}_stack")
+        super().__init__(in_keys=[in_key], out_keys=[out_key])
+        self.n_stack = n_stack
+        self.n_skip = n_skip
+        self.layout = layout
+        self.register_buffer("history", None)
+
+    @property
+    def history_length(self) -> int:
+        """Frames held per world: ``(n_stack - 1) * n_skip + 1``."""
+        return (self.n_stack - 1) * self.n_skip + 1
+
+    # -- shapes --------------------------------------------------------------------------
+    def _out_shape(self, frame_shape: torch.Size) -> torch.Size:
+        n = self.n_stack
+        if self.layout == "flat":
+            numel = 1
+            for s in frame_shape:
+                numel *= s
+            return torch.Size([n * numel])
+        if self.layout == "channels":
+            if len(frame_shape) == 1:
+                return torch.Size([n, frame_shape[0]])
+            return torch.Size([n * frame_shape[0], *frame_shape[1:]])
+        if len(frame_shape) != 1:
+            raise ValueError(
+                f"SkipFrameStack: layout 'image' needs 1-D frames, {self.in_keys[0]!r} has frames "
+                f"of shape {tuple(frame_shape)}; use layout 'channels'"
+            )
+        return torch.Size([1, n, frame_shape[0]])
+
+    def _arrange(self, stacked: torch.Tensor, nbatch: int) -> torch.Tensor:
+        batch = stacked.shape[:nbatch]
+        return stacked.reshape(*batch, *self._out_shape(stacked.shape[nbatch + 1 :]))
+
+    def _output(self, nbatch: int) -> torch.Tensor:
+        stacked = self.history[(slice(None),) * nbatch + (slice(None, None, self.n_skip),)]
+        return self._arrange(stacked, nbatch)
+
+    # -- TorchRL hooks -------------------------------------------------------------------
+    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        frame = tensordict_reset.get(self.in_keys[0])
+        batch = tensordict_reset.batch_size
+        nb = len(batch)
+        mask = reset_mask(tensordict, batch, frame.device)
+        fresh = frame.unsqueeze(nb).expand(*batch, self.history_length, *frame.shape[nb:])
+        if (
+            self.history is None
+            or self.history.shape[:nb] != batch
+            or self.history.shape[nb + 1 :] != frame.shape[nb:]
+            or self.history.device != frame.device
+            or mask.all()
+        ):
+            self.history = fresh.clone()
+        else:
+            m = mask.reshape(*batch, *([1] * (self.history.ndim - nb)))
+            self.history = torch.where(m, fresh, self.history)
+        tensordict_reset.set(self.out_keys[0], self._output(nb))
+        return tensordict_reset
+
+    def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
+        frame = next_tensordict.get(self.in_keys[0])
+        nb = next_tensordict.batch_dims
+        if self.history is None:
+            raise RuntimeError("SkipFrameStack: step before the first reset (no history yet)")
+        if self.history.shape[:nb] != frame.shape[:nb] or self.history.shape[nb + 1 :] != frame.shape[nb:]:
+            raise RuntimeError(
+                f"SkipFrameStack: frame of shape {tuple(frame.shape)} does not match the history "
+                f"{tuple(self.history.shape)}; reset the environment first"
+            )
+        self.history = torch.cat([self.history.narrow(nb, 1, self.history_length - 1), frame.unsqueeze(nb)], nb)
+        next_tensordict.set(self.out_keys[0], self._output(nb))
+        return next_tensordict
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        raise NotImplementedError(
+            "SkipFrameStack keeps a per-world history and only runs inside an environment "
+            "(TransformedEnv); stack stored trajectories yourself"
+        )
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        spec = leaf_spec(observation_spec, self.in_keys[0])
+        nb = len(observation_spec.shape)
+        frame_shape = spec.shape[nb:]
+        out_shape = (*observation_spec.shape, *self._out_shape(frame_shape))
+        observation_spec[self.out_keys[0]] = unbounded_like(spec, out_shape)
+        return observation_spec
+
+    def __repr__(self) -> str:
+        return (
+            f"{type(self).__name__}(n_stack={self.n_stack}, n_skip={self.n_skip}, "
+            f"layout={self.layout!r}, in_key={self.in_keys[0]!r}, out_key={self.out_keys[0]!r})"
+        )
