@@ -11,10 +11,13 @@ Examples:
 
 from tentarl.transforms.frame_stack import LAYOUTS, SkipFrameStack
 from tentarl.transforms.laser import LaserImage, LaserRings, LaserScan, laser_image, laser_rings, normalize_scan, ring_edges
+from tentarl.transforms.occupancy import OccupancyEncoder, sensor_keys
 from tentarl.transforms.robot_state import PreviousAction, TargetObservation, goal_in_robot_frame
 
 __all__ = [
     "LAYOUTS",
+    "OccupancyEncoder",
+    "sensor_keys",
     "SkipFrameStack",
     "TargetObservation",
     "PreviousAction",
