@@ -251,8 +251,7 @@ class EgoGrid:
         batch_shape = points.shape[:-2]
         num_points = points.shape[-2]
         V = self.num_voxels
-        flat_idx = torch.where(keep, idx, torch.full_like(idx, V)).reshape(-1, num_points)
-        out = torch.zeros(flat_idx.shape[0], V + 1, dtype=points.dtype, device=points.device)
-        out.scatter_add_(1, flat_idx, torch.ones_like(flat_idx, dtype=points.dtype))
-        out = out[:, :V].clamp_(max=float(sigma_max))
-        return out.reshape(*batch_shape, V)
+        flat_idx = idx.clamp(min=0).reshape(-1, num_points)
+        out = torch.zeros(flat_idx.shape[0], V, dtype=points.dtype, device=points.device)
+        out.scatter_add_(1, flat_idx, keep.reshape(-1, num_points).to(points.dtype))
+        return out.clamp_(max=float(sigma_max)).reshape(*batch_shape, V)

@@ -67,8 +67,7 @@ class _SparseIndex:
     """Voxel-sorted (CSR) view of the entries plus per-trajectory weight tables."""
 
     voxel_ptr: torch.Tensor  # [V + 1] int64
-    trajectory: torch.Tensor  # [L] int64, entries sorted by voxel
-    sample: torch.Tensor  # [L] int64
+    trajectory_sample: torch.Tensor  # [L] int64 j * T + m, entries sorted by voxel
     priority: torch.Tensor  # [L] bool
     weight: torch.Tensor  # [L] float
     total_weight: torch.Tensor  # [K]
@@ -185,8 +184,7 @@ class VoxelClassification:
             tail[:, :T] = per_sample.flip(1).cumsum(1).flip(1)
             self._sparse_cache[key] = _SparseIndex(
                 voxel_ptr=ptr.to(device),
-                trajectory=self.trajectory[order].to(device),
-                sample=self.sample[order].to(device),
+                trajectory_sample=(self.trajectory * T + self.sample)[order].to(device),
                 priority=self.priority[order].to(device),
                 weight=self.weight[order].to(device=device, dtype=dtype),
                 total_weight=tail[:, 0].to(device=device, dtype=dtype),
@@ -407,13 +405,27 @@ def _dense(sigma: torch.Tensor, voxels: VoxelClassification, sigma_max: float) -
     return num / (sigma_max * total), u
 
 
+def _occupied(flat: torch.Tensor) -> torch.Tensor:
+    """Flat indices of the non-zero entries of ``flat`` (NaN counts as non-zero).
+
+    ``torch.nonzero`` over millions of floats dominates the sparse path, so the mask is packed
+    8 voxels to an int64 word first: only the few non-zero words are expanded and re-checked.
+    """
+    mask = flat.bool()  # NaN is truthy, so NaN voxels are found and rejected by the value check
+    if mask.numel() % 8 or not mask.is_contiguous():
+        return torch.nonzero(mask).squeeze(1)
+    words = torch.nonzero(mask.view(torch.int64)).squeeze(1)
+    pos = (words[:, None] * 8 + torch.arange(8, device=flat.device)).reshape(-1)
+    return pos[mask[pos]]
+
+
 def _sparse(sigma: torch.Tensor, voxels: VoxelClassification, sigma_max: float) -> tuple[torch.Tensor, torch.Tensor]:
     """Occupied-entries path through the voxel-sorted index: sigma [B, V] -> (H, u)."""
     idx = voxels.sparse_index(device=sigma.device, dtype=sigma.dtype)
     B, V = sigma.shape
     K, T = voxels.num_trajectories, voxels.num_samples
     flat = sigma.reshape(-1)
-    occ = torch.nonzero(flat).squeeze(1)  # NaN and negatives are non-zero: checked below
+    occ = _occupied(flat)
     vals = flat[occ]
     _check_values(vals, sigma_max)
     b = occ // V
@@ -421,16 +433,15 @@ def _sparse(sigma: torch.Tensor, voxels: VoxelClassification, sigma_max: float) 
     start = idx.voxel_ptr[v]
     counts = idx.voxel_ptr[v + 1] - start
     owner = torch.repeat_interleave(counts)  # occupied-voxel index of each touched entry
-    offsets = torch.cumsum(counts, 0) - counts
-    entry = torch.arange(owner.shape[0], device=sigma.device) - offsets[owner] + start[owner]
-    traj = idx.trajectory[entry]
-    m = idx.sample[entry]
-    key = b[owner] * K + traj
+    shift = start - (torch.cumsum(counts, 0) - counts)
+    entry = torch.arange(owner.shape[0], device=sigma.device) + shift[owner]
+    # slot = (b * K + j) * T + m: batch element, trajectory and sample of each touched entry
+    slot = (b * (K * T))[owner] + idx.trajectory_sample[entry]
+    key = torch.div(slot, T, rounding_mode="floor")
+    m = slot - key * T
     u = torch.full((B * K,), T, dtype=torch.long, device=sigma.device)
-    prio = idx.priority[entry]
-    u.scatter_reduce_(0, key[prio], m[prio], reduce="amin")
-    before = m < u[key]
-    contrib = torch.where(before, vals[owner] * idx.weight[entry], torch.zeros((), dtype=sigma.dtype, device=sigma.device))
+    u.scatter_reduce_(0, key, torch.where(idx.priority[entry], m, T), reduce="amin")
+    contrib = torch.where(m < u[key], vals[owner] * idx.weight[entry], 0.0)
     num = torch.zeros(B * K, dtype=sigma.dtype, device=sigma.device).index_add_(0, key, contrib)
     tail_at = torch.arange(K, device=sigma.device).repeat(B) * (T + 1) + u
     num = num + sigma_max * idx.tail_weight[tail_at]
