@@ -12,10 +12,16 @@ Examples:
 from tentarl.transforms.frame_stack import LAYOUTS, SkipFrameStack
 from tentarl.transforms.laser import LaserImage, LaserRings, LaserScan, laser_image, laser_rings, normalize_scan, ring_edges
 from tentarl.transforms.occupancy import OccupancyEncoder, sensor_keys
+from tentarl.transforms.pipeline import FRAMES_KEY, OBSERVATION_KINDS, VECTOR_KEYS, ObservationConfig, build_observation_transforms
 from tentarl.transforms.robot_state import PreviousAction, TargetObservation, goal_in_robot_frame
 
 __all__ = [
     "LAYOUTS",
+    "FRAMES_KEY",
+    "VECTOR_KEYS",
+    "OBSERVATION_KINDS",
+    "ObservationConfig",
+    "build_observation_transforms",
     "OccupancyEncoder",
     "sensor_keys",
     "SkipFrameStack",

@@ -1,0 +1,1 @@
+"""tentarl's hydra configs, shipped as the package ``tentarl.configs`` (see setup.py)."""

@@ -1,0 +1,11 @@
+# @package _global_
+# Recipe laser_1dcnn_fc: observation laser_channels, network conv1d (METHOD 5 and 7, REFERENCE-SETUP).
+# Override the hyper-parameter set with ppo=fast, the curriculum with curriculum=success|t0s.
+defaults:
+  - /observation: laser_channels
+  - /model: conv1d
+  - /ppo: paper
+  - /curriculum: paper
+  - _self_
+
+recipe_name: laser_1dcnn_fc

@@ -1,0 +1,11 @@
+# @package _global_
+# Recipe laser_fc: observation laser_flat, network fc (METHOD 5 and 7, REFERENCE-SETUP).
+# Override the hyper-parameter set with ppo=fast, the curriculum with curriculum=success|t0s.
+defaults:
+  - /observation: laser_flat
+  - /model: fc
+  - /ppo: paper
+  - /curriculum: paper
+  - _self_
+
+recipe_name: laser_fc

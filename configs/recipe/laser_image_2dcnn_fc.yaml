@@ -1,0 +1,11 @@
+# @package _global_
+# Recipe laser_image_2dcnn_fc: observation laser_image, network nature_cnn (METHOD 5 and 7, REFERENCE-SETUP).
+# Override the hyper-parameter set with ppo=fast, the curriculum with curriculum=success|t0s.
+defaults:
+  - /observation: laser_image
+  - /model: nature_cnn
+  - /ppo: paper
+  - /curriculum: paper
+  - _self_
+
+recipe_name: laser_image_2dcnn_fc

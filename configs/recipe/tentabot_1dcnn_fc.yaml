@@ -1,0 +1,11 @@
+# @package _global_
+# Recipe tentabot_1dcnn_fc: observation tentabot_channels, network conv1d (METHOD 5 and 7, REFERENCE-SETUP).
+# Override the hyper-parameter set with ppo=fast, the curriculum with curriculum=success|t0s.
+defaults:
+  - /observation: tentabot_channels
+  - /model: conv1d
+  - /ppo: paper
+  - /curriculum: paper
+  - _self_
+
+recipe_name: tentabot_1dcnn_fc

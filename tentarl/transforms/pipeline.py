@@ -1,0 +1,166 @@
+"""The full observation pipeline of one variant, built from an :class:`ObservationConfig`."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+from typing import Any
+
+from torchrl.envs.transforms import Compose, ExcludeTransform, Transform
+
+from tentarl.primitives import ROBOT_PRESETS
+from tentarl.transforms.frame_stack import LAYOUTS, SkipFrameStack
+from tentarl.transforms.laser import DEFAULT_RANGES_KEY, LaserImage, LaserRings, LaserScan
+from tentarl.transforms.occupancy import OccupancyEncoder
+from tentarl.transforms.robot_state import PreviousAction, TargetObservation
+
+__all__ = ["ObservationConfig", "OBSERVATION_KINDS", "build_observation_transforms", "FRAMES_KEY", "VECTOR_KEYS"]
+
+OBSERVATION_KINDS = ("tentabot", "laser", "laser_image", "laser_rings")
+#: the key of the stacked observation every network reads
+FRAMES_KEY = "observation"
+#: the current-value vectors every network reads after the frames
+VECTOR_KEYS = ("target", "previous_action")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ObservationConfig:
+    """What the policy sees (mirrors ``configs/observation/*.yaml``; METHOD section 5).
+
+    Attributes:
+        kind: ``"tentabot"`` (occupancy values H), ``"laser"`` (down-sampled scan),
+            ``"laser_image"`` or ``"laser_rings"``.
+        n_stack, n_skip: frames kept and the steps between them (laser image / rings: 1, 1).
+        layout: ``"flat"`` (FC), ``"channels"`` (Conv1d, or images) or ``"image"`` (Conv2d).
+        sensors: point sources of the occupancy encoder (``"lidar"``, ``"depth"``).
+        occupancy_mode: ``"radius"`` (the paper) or ``"box"`` (the authors' code).
+        sigma_max: voxel saturation count.
+        min_height: sensor points at or below this height are dropped as floor (metres).
+        occupancy_method: ``"auto"``, ``"dense"`` or ``"sparse"``.
+        scan_downsample: keep every n-th beam for ``"laser"``.
+        image_size, image_resolution: the laser image's cells per side and cell edge.
+        rings_angle_levels, rings_range_levels, rings_convention: the rings' grid.
+        drop_raw: remove the env's raw ``"sensors"`` entries after encoding (keeps rollouts small).
+
+    Examples:
+        >>> from tentarl.transforms import ObservationConfig
+        >>> ObservationConfig(kind="laser", layout="channels").n_stack
+        5
+        >>> ObservationConfig.from_dict({"kind": "tentabot", "layuot": "flat"})
+        Traceback (most recent call last):
+        ...
+        ValueError: observation: unknown option(s) ['layuot']; known: ['drop_raw', 'image_resolution', 'image_size', 'kind', 'layout', 'min_height', 'n_skip', 'n_stack', 'occupancy_method', 'occupancy_mode', 'rings_angle_levels', 'rings_convention', 'rings_range_levels', 'scan_downsample', 'sensors', 'sigma_max']
+    """
+
+    kind: str = "tentabot"
+    n_stack: int = 5
+    n_skip: int = 5
+    layout: str = "flat"
+    sensors: tuple[str, ...] = ("lidar", "depth")
+    occupancy_mode: str = "radius"
+    sigma_max: float = 1.0
+    min_height: float | None = 0.05
+    occupancy_method: str = "auto"
+    scan_downsample: int = 4
+    image_size: int = 64
+    image_resolution: float = 0.1
+    rings_angle_levels: int = 64
+    rings_range_levels: int = 64
+    rings_convention: str = "paper"
+    drop_raw: bool = True
+
+    def __post_init__(self) -> None:
+        if self.kind not in OBSERVATION_KINDS:
+            raise ValueError(f"observation.kind: unknown {self.kind!r}; known: {list(OBSERVATION_KINDS)}")
+        if self.layout not in LAYOUTS:
+            raise ValueError(f"observation.layout: unknown {self.layout!r}; known: {list(LAYOUTS)}")
+        for name in ("n_stack", "n_skip", "scan_downsample", "image_size", "rings_angle_levels", "rings_range_levels"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+                raise ValueError(f"observation.{name}: must be an int >= 1, got {v!r}")
+        if self.kind in ("laser_image", "laser_rings") and self.layout == "image":
+            raise ValueError(
+                f"observation.layout: {self.kind!r} frames are already images [1, H, W]; use layout 'channels'"
+            )
+        if self.occupancy_mode not in ("radius", "box"):
+            raise ValueError(f"observation.occupancy_mode: unknown {self.occupancy_mode!r}; known: ['radius', 'box']")
+        object.__setattr__(self, "sensors", tuple(self.sensors))
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> ObservationConfig:
+        """Builds and validates a config from a mapping (e.g. a hydra node); unknown keys fail."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ValueError(f"observation: unknown option(s) {unknown}; known: {sorted(known)}")
+        return cls(**{k: (tuple(v) if k == "sensors" else v) for k, v in data.items()})
+
+
+def _lidar_info(env) -> tuple[Any, float, float, tuple[float, float]]:
+    lidar = getattr(env, "lidar", None)
+    if lidar is None:
+        raise ValueError("the laser observations need env.lidar (angles, range_min, range_max)")
+    origin = getattr(lidar, "origin", None)
+    if origin is None:
+        mount = getattr(lidar, "position", None)
+        origin = (float(mount[0]), float(mount[1])) if mount is not None else (0.0, 0.0)
+    return lidar.angles, float(lidar.range_min), float(lidar.range_max), tuple(origin)[:2]
+
+
+def build_observation_transforms(config: ObservationConfig, env, *, robot: str | None = None) -> Compose:
+    """The transforms that turn ``env``'s raw output into the variant's policy inputs.
+
+    The result writes ``"observation"`` (the stacked frames in the configured layout),
+    ``"target"`` ``[*batch, 2]`` and ``"previous_action"`` ``[*batch, 2]``.
+
+    Args:
+        config: the observation variant.
+        env: the navigation env (for ``env.primitives``, ``env.robot`` and ``env.lidar``).
+        robot: robot preset name if ``env.robot`` is not a :class:`RobotPreset`.
+
+    Examples:
+        >>> from types import SimpleNamespace
+        >>> from tentarl.primitives import MotionPrimitives
+        >>> from tentarl.transforms import ObservationConfig, build_observation_transforms
+        >>> env = SimpleNamespace(primitives=MotionPrimitives.from_preset("turtlebot3"), robot=None)
+        >>> t = build_observation_transforms(ObservationConfig(kind="tentabot"), env, robot="turtlebot3")
+        >>> [type(x).__name__ for x in t]
+        ['OccupancyEncoder', 'SkipFrameStack', 'TargetObservation', 'PreviousAction', 'ExcludeTransform']
+    """
+    transforms: list[Transform] = []
+    if config.kind == "tentabot":
+        preset = getattr(env, "robot", None)
+        name = robot or getattr(preset, "name", None)
+        if name not in ROBOT_PRESETS:
+            raise ValueError(f"the occupancy encoder needs a robot preset, got {name!r}; known: {sorted(ROBOT_PRESETS)}")
+        transforms.append(OccupancyEncoder.from_preset(
+            name, mode=config.occupancy_mode, sensors=config.sensors, min_height=config.min_height,
+            sigma_max=config.sigma_max, method=config.occupancy_method, out_key="occupancy"))
+        source = "occupancy"
+    elif config.kind == "laser":
+        _, rmin, rmax, _ = _lidar_info(env)
+        transforms.append(LaserScan(range_min=rmin, range_max=rmax, downsample=config.scan_downsample, out_key="scan"))
+        source = "scan"
+    elif config.kind == "laser_image":
+        angles, rmin, rmax, origin = _lidar_info(env)
+        transforms.append(LaserImage(angles, range_min=rmin, range_max=rmax, size=config.image_size,
+                                     resolution=config.image_resolution, origin=origin, out_key="laser_image"))
+        source = "laser_image"
+    else:
+        _, rmin, rmax, _ = _lidar_info(env)
+        transforms.append(LaserRings(range_min=rmin, range_max=rmax, angle_levels=config.rings_angle_levels,
+                                     range_levels=config.rings_range_levels, convention=config.rings_convention,
+                                     out_key="laser_rings"))
+        source = "laser_rings"
+    transforms.append(SkipFrameStack(config.n_stack, config.n_skip, layout=config.layout, in_key=source,
+                                     out_key=FRAMES_KEY))
+    transforms.append(TargetObservation())
+    prims = env.primitives
+    transforms.append(PreviousAction(prims.actions, rest_index=prims.rest_action_index))
+    if config.drop_raw:
+        transforms.append(ExcludeTransform("sensors", source))
+    return Compose(*transforms)
+
+
+# keep the ranges key importable from here too
+__all__.append("DEFAULT_RANGES_KEY")
