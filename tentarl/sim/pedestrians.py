@@ -1,0 +1,433 @@
+"""Batched social force pedestrians (pedsim-style), all worlds and agents at once in torch.
+
+The model follows libpedsim as configured by the authors (pedsim_ros noetic-akmandor, see
+MAPS.md): an agent of mass 1 accelerates by
+
+``a = f_des * (v0 e - v) / tau + f_soc * sum_j F_soc(i, j) + f_obs * F_obs(i) [+ f_rob * F_soc(i, robot)]``
+
+- goal attraction towards the current waypoint with relaxation time ``tau`` (pedsim 0.5 s);
+- agent-agent repulsion: pedsim's social force (Moussaid et al. 2009: ``lambda = 2``,
+  ``gamma = 0.35``, ``n = 2``, ``n' = 3``, factor 5.1) plus a short-range body-contact term that
+  keeps the 0.3 m bodies from overlapping (pedsim has none; ``contact_stiffness=0`` turns it off);
+- agent-obstacle repulsion from the nearest wall or obstacle (pedsim: ``exp(-(d - r) / sigma)`` with
+  agent radius ``r = 0.35`` along the outward normal of the closest point, factor 10). Boxes use the
+  closest point of the rotated box, cylinders that of the disc. pedsim's ``sigma = 0.8`` m was never
+  active in the authors' worlds; with it pedestrians stall a metre from walls before reaching
+  waypoints close to them, so the default here is ``sigma = 0.2``;
+- optional reaction to the robot (a social force from an agent at ``robot_xy``), off by default.
+
+Velocities are integrated semi-implicitly (``v += a h``, capped at ``v0``, ``x += v h``) over internal
+sub-steps of at most ``dt_internal``. Time: each map's ``pedestrian_time_factor`` ``k`` (pedsim's
+``simulation_factor``) runs the model on a clock ``k`` times slower than the simulation, exactly as
+pedsim_ros did, so cruise speeds (``speed_mean``, given in simulation time) and relaxation times
+(also given in simulation time, ``0.5 / k``) match MAPS.md.
+
+Waypoints are discs: an agent heads to the centre (the direction to the nearest point of the disc)
+and switches to the next entry of its cycle as soon as it is within the radius; ``random_goals``
+agents draw a new free point of the map instead.
+
+Examples:
+    >>> import torch
+    >>> from tentarl.sim.maps import load_map
+    >>> from tentarl.sim.pedestrians import PedestrianSimulator
+    >>> sim = PedestrianSimulator([load_map("t2d"), load_map("t0d")])
+    >>> sim.reset(torch.ones(2, dtype=torch.bool), generator=torch.Generator().manual_seed(0))
+    >>> sim.positions.shape, sim.active.sum(-1).tolist()
+    (torch.Size([2, 6, 2]), [6, 2])
+    >>> sim.step(0.15)
+    >>> bool((sim.velocities.norm(dim=-1)[sim.active] > 0).all())
+    True
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import torch
+
+from tentarl.sim.maps import BoxObstacle, MapSpec
+
+__all__ = ["PedestrianSimulator"]
+
+_FAR = 1.0e6
+
+
+class PedestrianSimulator:
+    """Pedestrians of ``N`` worlds, padded to ``P = max`` pedestrians per world.
+
+    Args:
+        maps: One map per world.
+        dtype: Floating dtype of the state.
+        device: Device of the state.
+        avoid_walls: Repel pedestrians from walls and obstacles; ``None``: each map's
+            ``pedestrians_avoid_walls``. ``False`` reproduces the authors' pedestrians.
+        react_to_robot: Add the social force of the robot (needs ``robot_xy`` in :meth:`step`).
+        dt_internal: Longest internal integration sub-step (s of simulation time).
+        agent_radius: pedsim's agent radius in the obstacle force (m).
+        desired_factor: Weight of the goal attraction.
+        social_factor: Weight of the pedsim social force.
+        obstacle_factor: Weight of the obstacle force.
+        obstacle_sigma: Range of the obstacle force (m).
+        robot_factor: Weight of the robot's social force when ``react_to_robot``.
+        contact_distance: Centre distance below which the body-contact repulsion acts (m).
+        contact_stiffness: Body-contact acceleration per metre of overlap (pedsim time, 1/s^2).
+
+    Attributes:
+        positions: ``[N, P, 2]`` world-frame positions (inactive rows are zero).
+        velocities: ``[N, P, 2]`` velocities in m/s of simulation time (inactive rows zero).
+        active: ``[N, P]`` bool, real agents (padding is False).
+        radius: Body half-size (m), half of the map's pedestrian box width.
+
+    Examples:
+        >>> import torch
+        >>> from tentarl.sim.maps import load_map
+        >>> from tentarl.sim.pedestrians import PedestrianSimulator
+        >>> sim = PedestrianSimulator([load_map("m2")], avoid_walls=True)
+        >>> sim.reset(torch.tensor([True]), generator=torch.Generator().manual_seed(0))
+        >>> for _ in range(20):
+        ...     sim.step(0.15)
+        >>> bool(sim.positions[0, 0, 0] < 5.75)  # walking towards x = 0
+        True
+    """
+
+    def __init__(
+        self,
+        maps: Sequence[MapSpec],
+        *,
+        dtype: torch.dtype = torch.float64,
+        device: torch.device | str = "cpu",
+        avoid_walls: bool | None = None,
+        react_to_robot: bool = False,
+        dt_internal: float = 0.05,
+        agent_radius: float = 0.35,
+        desired_factor: float = 1.0,
+        social_factor: float = 5.1,
+        obstacle_factor: float = 10.0,
+        obstacle_sigma: float = 0.2,
+        robot_factor: float = 5.1,
+        contact_distance: float = 0.45,
+        contact_stiffness: float = 60.0,
+    ) -> None:
+        maps = list(maps)
+        if not maps:
+            raise ValueError("maps: at least one map is needed")
+        for i, m in enumerate(maps):
+            if not isinstance(m, MapSpec):
+                raise ValueError(f"maps[{i}]: expected a MapSpec, got {type(m).__name__}")
+        if not (dt_internal > 0 and math.isfinite(dt_internal)):
+            raise ValueError(f"dt_internal: expected a positive number, got {dt_internal!r}")
+        if avoid_walls is not None and not isinstance(avoid_walls, bool):
+            raise ValueError(f"avoid_walls: expected a bool or None, got {avoid_walls!r}")
+        self.maps = maps
+        self.num_worlds = n = len(maps)
+        self.dtype, self.device = dtype, torch.device(device)
+        self.react_to_robot = bool(react_to_robot)
+        self.dt_internal = float(dt_internal)
+        self.agent_radius = float(agent_radius)
+        self.desired_factor, self.social_factor = float(desired_factor), float(social_factor)
+        self.obstacle_factor, self.obstacle_sigma = float(obstacle_factor), float(obstacle_sigma)
+        self.robot_factor = float(robot_factor)
+        self.contact_distance, self.contact_stiffness = float(contact_distance), float(contact_stiffness)
+        self.radius = float(maps[0].pedestrian_size[0]) / 2
+        self.num_pedestrians = p = max(1, max(m.num_pedestrians for m in maps))
+        self.max_pedestrians = max(m.num_pedestrians for m in maps)
+
+        # ---- per-agent parameters (Python loop at construction only)
+        w_max = 1
+        for m in maps:
+            for g in m.pedestrians:
+                w_max = max(w_max, len(g.route_waypoints()))
+        kw = {"dtype": dtype, "device": self.device}
+        start = torch.zeros(n, p, 2, **kw)
+        spread = torch.zeros(n, p, 2, **kw)
+        speed_mean = torch.ones(n, p, **kw)
+        speed_std = torch.zeros(n, p, **kw)
+        tau = torch.ones(n, p, **kw)
+        wp = torch.zeros(n, p, w_max, 2, **kw)
+        wp_radius = torch.ones(n, p, **kw)
+        route_len = torch.ones(n, p, dtype=torch.long, device=self.device)
+        random_goal = torch.zeros(n, p, dtype=torch.bool, device=self.device)
+        active = torch.zeros(n, p, dtype=torch.bool, device=self.device)
+        factor = torch.ones(n, **kw)
+        avoid = torch.zeros(n, **kw)
+        bounds = torch.zeros(n, 4, **kw)
+        for i, m in enumerate(maps):
+            factor[i] = m.pedestrian_time_factor
+            avoid[i] = float(m.pedestrians_avoid_walls if avoid_walls is None else avoid_walls)
+            bounds[i] = torch.tensor([m.bounds[0][0], m.bounds[0][1], m.bounds[1][0], m.bounds[1][1]], **kw)
+            j = 0
+            for g in m.pedestrians:
+                route = g.route_waypoints()
+                for _ in range(g.count):
+                    start[i, j] = torch.tensor(g.start, **kw)
+                    spread[i, j] = torch.tensor(g.spread, **kw)
+                    speed_mean[i, j], speed_std[i, j] = g.speed_mean, g.speed_std
+                    tau[i, j] = g.relaxation_time
+                    wp_radius[i, j] = g.waypoint_radius
+                    if g.route == "random_goals":
+                        random_goal[i, j] = True
+                    else:
+                        wp[i, j, : len(route)] = torch.tensor(route, **kw)
+                        route_len[i, j] = len(route)
+                    active[i, j] = True
+                    j += 1
+        self._start, self._spread = start, spread
+        self._speed_mean, self._speed_std = speed_mean, speed_std
+        self._tau_p = tau * factor[:, None]  # relaxation time on the pedsim clock
+        self._wpx, self._wpy = wp[..., 0].contiguous(), wp[..., 1].contiguous()
+        self._wp_r2 = wp_radius**2
+        self._route_len, self._random_goal = route_len, random_goal
+        self._any_random = bool(random_goal.any())
+        self.active = active
+        self._amask = active.to(dtype)
+        self._factor = factor[:, None]  # [N, 1]
+        self._factor_max = float(factor.max())
+        self._bounds = bounds
+
+        # ---- obstacles as rounded boxes (box: radius 0; cylinder: zero half-size, radius r)
+        o_max = max(1, max(len(m.walls) + len(m.obstacles) for m in maps))
+        oc = torch.full((n, o_max, 2), _FAR, **kw)
+        oh = torch.zeros(n, o_max, 2, **kw)
+        orad = torch.zeros(n, o_max, **kw)
+        ocs = torch.zeros(n, o_max, 2, **kw)
+        ocs[..., 0] = 1.0
+        for i, m in enumerate(maps):
+            for k, o in enumerate(m.walls + m.obstacles):
+                oc[i, k] = torch.tensor(o.center, **kw)
+                if isinstance(o, BoxObstacle):
+                    oh[i, k] = torch.tensor(o.size[:2], **kw) / 2
+                    ocs[i, k] = torch.tensor([math.cos(o.yaw), math.sin(o.yaw)], **kw)
+                else:
+                    orad[i, k] = o.radius
+        self._ocx, self._ocy = oc[:, None, :, 0], oc[:, None, :, 1]  # [N, 1, O]
+        self._ohx, self._ohy = oh[:, None, :, 0], oh[:, None, :, 1]
+        self._nhx, self._nhy = -self._ohx, -self._ohy
+        self._orad = orad[:, None]
+        self._ocos, self._osin = ocs[:, None, :, 0], ocs[:, None, :, 1]
+        self._zero = torch.zeros((), **kw)
+        self._obs_gain = (self.obstacle_factor * avoid)[:, None]  # [N, 1]; 0 where walls are ignored
+        self._has_obstacles = bool(avoid.any())
+
+        eye = torch.eye(p, dtype=dtype, device=self.device)
+        self._self_off = eye * _FAR  # self-pairs pushed far away: no force, no NaN
+        self._off_x = (~active).to(dtype) * (_FAR * 10) * (1 + torch.arange(p, device=self.device, dtype=dtype))
+
+        # ---- state (separate x / y tensors, see the helpers)
+        z = torch.zeros(n, p, **kw)
+        self._px, self._py, self._vx, self._vy = z.clone(), z.clone(), z.clone(), z.clone()
+        self._tx, self._ty = z.clone(), z.clone()
+        self._vmax = torch.ones(n, p, **kw)  # sim-time cruise speed
+        self._wp_idx = torch.zeros(n, p, dtype=torch.long, device=self.device)
+        self._generator: torch.Generator | None = None
+        self._robot_prev: torch.Tensor | None = None
+
+    # ------------------------------------------------------------------ helpers
+    # Vectors are kept as separate x and y tensors: elementwise ops on [N, P, P] or [N, P, O] are a
+    # few microseconds each, far cheaper than norms over a trailing dimension of 2 or complex abs.
+    def _obstacle_field(self, x: torch.Tensor, y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Signed distance ``[N, M]`` to the nearest obstacle and its outward unit normal (x, y)."""
+        dx = x[:, :, None] - self._ocx  # [N, M, O]
+        dy = y[:, :, None] - self._ocy
+        lx = self._ocos * dx + self._osin * dy
+        ly = self._ocos * dy - self._osin * dx
+        ex = lx - torch.maximum(torch.minimum(lx, self._ohx), self._nhx)  # local offset from the box
+        ey = ly - torch.maximum(torch.minimum(ly, self._ohy), self._nhy)
+        dist = torch.sqrt(torch.addcmul(ex * ex, ey, ey))
+        # inside a box: distance to the nearest face (negative), so the force pushes outwards
+        qx, qy = lx.abs() - self._ohx, ly.abs() - self._ohy
+        inside = torch.minimum(torch.maximum(qx, qy), self._zero)
+        sd = dist + inside - self._orad
+        sd_min, k = sd.min(dim=-1, keepdim=True)
+        gx = ex.gather(2, k)
+        gy = ey.gather(2, k)
+        gd = dist.gather(2, k)
+        c = self._ocos.expand_as(sd).gather(2, k)
+        s = self._osin.expand_as(sd).gather(2, k)
+        # inside a box the closest-point offset vanishes: no normal, the agent walks out unpushed
+        inv = torch.where(gd > 1e-9, 1.0 / gd.clamp(min=1e-9), self._zero)
+        nlx, nly = gx * inv, gy * inv
+        nx = c * nlx - s * nly
+        ny = s * nlx + c * nly
+        return sd_min.squeeze(-1), nx.squeeze(-1), ny.squeeze(-1)
+
+    @staticmethod
+    def _social(zx, zy, wx, wy):
+        """pedsim's social force on i from j; ``z = p_j - p_i``, ``w = v_i - v_j`` (pedsim clock)."""
+        dist = torch.sqrt(torch.addcmul(zx * zx, zy, zy))
+        inv = 1.0 / dist
+        ux, uy = zx * inv, zy * inv  # diffDirection
+        ix, iy = torch.add(ux, wx, alpha=2.0), torch.add(uy, wy, alpha=2.0)  # lambda_importance = 2
+        ilen = torch.sqrt(torch.addcmul(ix * ix, iy, iy)) + 1e-12
+        iinv = 1.0 / ilen
+        ix, iy = ix * iinv, iy * iinv  # interactionDirection
+        theta = torch.atan2(torch.addcmul(ix * uy, iy, ux, value=-1.0), torch.addcmul(ix * ux, iy, uy))
+        b = 0.35 * ilen  # gamma
+        e = dist * iinv * (-1.0 / 0.35)  # -dist / b
+        bt2 = (b * theta) ** 2
+        f_vel = torch.exp(e - 9.0 * bt2)  # n' = 3 (sign: away from j, applied below)
+        f_ang = torch.sign(theta) * torch.exp(e - 4.0 * bt2)  # n = 2
+        # force = -f_vel * idir - f_ang * leftNormal(idir), leftNormal(x, y) = (-y, x)
+        return dist, ux, uy, -f_vel * ix + f_ang * iy, -f_vel * iy - f_ang * ix
+
+    def _draw_goals(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """Uniform free points of each world's bounds, ``[N, P]`` (best of 8 candidates each)."""
+        n, p = self.num_worlds, self.num_pedestrians
+        u = torch.rand(n, p * 8, 2, generator=self._generator, dtype=self.dtype, device=self.device)
+        b = self._bounds
+        cx = b[:, 0:1] + 0.5 + u[..., 0] * (b[:, 1:2] - b[:, 0:1] - 1.0).clamp(min=0.0)
+        cy = b[:, 2:3] + 0.5 + u[..., 1] * (b[:, 3:4] - b[:, 2:3] - 1.0).clamp(min=0.0)
+        sd, _, _ = self._obstacle_field(cx, cy)
+        best = sd.reshape(n, p, 8).argmax(dim=-1, keepdim=True)
+        return cx.reshape(n, p, 8).gather(2, best).squeeze(2), cy.reshape(n, p, 8).gather(2, best).squeeze(2)
+
+    def _advance_waypoints(self) -> None:
+        dx, dy = self._px - self._tx, self._py - self._ty
+        reached = (dx * dx + dy * dy < self._wp_r2) & self.active
+        if self._any_random:
+            rg = reached & self._random_goal
+            if bool(rg.any()):
+                gx, gy = self._draw_goals()
+                self._tx = torch.where(rg, gx, self._tx)
+                self._ty = torch.where(rg, gy, self._ty)
+            reached = reached & ~self._random_goal
+        self._wp_idx = torch.where(reached, (self._wp_idx + 1) % self._route_len, self._wp_idx)
+        k = self._wp_idx[..., None]
+        self._tx = torch.where(reached, self._wpx.gather(2, k).squeeze(2), self._tx)
+        self._ty = torch.where(reached, self._wpy.gather(2, k).squeeze(2), self._ty)
+
+    # ------------------------------------------------------------------ API
+    @property
+    def positions(self) -> torch.Tensor:
+        """``[N, P, 2]`` world-frame positions (inactive rows zero)."""
+        return torch.stack([self._px, self._py], dim=-1)
+
+    @property
+    def velocities(self) -> torch.Tensor:
+        """``[N, P, 2]`` velocities in m/s of simulation time (inactive rows zero)."""
+        return torch.stack([self._vx, self._vy], dim=-1)
+
+    def reset(self, mask: torch.Tensor, *, generator: torch.Generator) -> None:
+        """Re-place the pedestrians of the worlds where ``mask`` [N] is True.
+
+        Agents are placed uniformly in ``start +- spread / 2``, at rest, heading to their first
+        waypoint (or a random goal); speeds are drawn from ``N(speed_mean, speed_std)`` clipped to at
+        least 10 % of the mean. Random numbers are drawn for every world, so the result does not
+        depend on which others are reset. The generator is kept for later random goals.
+
+        Args:
+            mask: ``[N]`` bool.
+            generator: Source of randomness (on the simulator's device).
+        """
+        mask = torch.as_tensor(mask, device=self.device)
+        if mask.shape != (self.num_worlds,) or mask.dtype != torch.bool:
+            raise ValueError(
+                f"mask: expected a bool tensor of shape [{self.num_worlds}], got {tuple(mask.shape)} {mask.dtype}"
+            )
+        self._generator = generator
+        n, p = self.num_worlds, self.num_pedestrians
+        u = torch.rand(n, p, 2, generator=generator, dtype=self.dtype, device=self.device)
+        z = torch.randn(n, p, generator=generator, dtype=self.dtype, device=self.device)
+        x = (self._start[..., 0] + (u[..., 0] - 0.5) * self._spread[..., 0]) * self._amask
+        y = (self._start[..., 1] + (u[..., 1] - 0.5) * self._spread[..., 1]) * self._amask
+        vmax = torch.maximum(self._speed_mean + self._speed_std * z, 0.1 * self._speed_mean)
+        tx, ty = self._wpx[:, :, 0], self._wpy[:, :, 0]
+        if self._any_random:
+            gx, gy = self._draw_goals()
+            tx = torch.where(self._random_goal, gx, tx)
+            ty = torch.where(self._random_goal, gy, ty)
+        m = mask[:, None]
+        zero = torch.zeros_like(x)
+        self._px, self._py = torch.where(m, x, self._px), torch.where(m, y, self._py)
+        self._vx, self._vy = torch.where(m, zero, self._vx), torch.where(m, zero, self._vy)
+        self._vmax = torch.where(m, vmax, self._vmax)
+        self._wp_idx = torch.where(m, torch.zeros_like(self._wp_idx), self._wp_idx)
+        self._tx, self._ty = torch.where(m, tx, self._tx), torch.where(m, ty, self._ty)
+        self._robot_prev = None
+        self._advance_waypoints()  # an agent starting inside its first disc moves on to the second
+
+    def step(self, dt: float, *, robot_xy: torch.Tensor | None = None) -> None:
+        """Advance every world by ``dt`` seconds of simulation time.
+
+        The model is integrated in ``ceil(dt * k_max / dt_internal)`` equal sub-steps, where
+        ``k_max`` is the largest ``pedestrian_time_factor`` of the batch: ``dt_internal`` bounds the
+        step on the pedestrian model's (pedsim) clock, where its stiffness is defined.
+
+        Args:
+            dt: Duration (s of simulation time).
+            robot_xy: ``[N, 2]`` robot positions; used only with ``react_to_robot`` (its velocity is
+                estimated from the previous call).
+        """
+        if not (dt > 0 and math.isfinite(dt)):
+            raise ValueError(f"dt: expected a positive number, got {dt!r}")
+        if self.max_pedestrians == 0:
+            return
+        n_sub = max(1, math.ceil(dt * self._factor_max / self.dt_internal - 1e-9))
+        h = dt / n_sub
+        f = self._factor  # [N, 1]
+        hp = h * f  # pedsim-clock step
+        inv_f = 1.0 / f
+        v0p = self._vmax * inv_f
+        inv_tau = self.desired_factor / self._tau_p
+        rx = ry = rvx = rvy = None
+        if self.react_to_robot and robot_xy is not None:
+            robot = robot_xy.to(dtype=self.dtype, device=self.device)
+            prev = self._robot_prev if self._robot_prev is not None else robot
+            rx, ry = robot[:, 0:1], robot[:, 1:2]
+            rvx = (robot[:, 0:1] - prev[:, 0:1]) / dt * inv_f
+            rvy = (robot[:, 1:2] - prev[:, 1:2]) / dt * inv_f
+            self._robot_prev = robot
+        am = self._amask
+        for _ in range(n_sub):
+            px, py = self._px, self._py
+            vx, vy = self._vx * inv_f, self._vy * inv_f
+            gx, gy = self._tx - px, self._ty - py
+            ginv = 1.0 / torch.sqrt(gx * gx + gy * gy).clamp(min=1e-9)
+            ax = (v0p * gx * ginv - vx) * inv_tau
+            ay = (v0p * gy * ginv - vy) * inv_tau
+            sx, sy = px + self._off_x, py  # inactive agents moved far away
+            zx = sx[:, None, :] - sx[:, :, None] + self._self_off  # [N, i, j] p_j - p_i
+            zy = sy[:, None, :] - sy[:, :, None]
+            wx = vx[:, :, None] - vx[:, None, :]
+            wy = vy[:, :, None] - vy[:, None, :]
+            dist, ux, uy, fx, fy = self._social(zx, zy, wx, wy)
+            fx = self.social_factor * fx
+            fy = self.social_factor * fy
+            if self.contact_stiffness > 0:
+                push = (self.contact_distance - dist).clamp(min=0.0) * self.contact_stiffness
+                fx = fx - push * ux
+                fy = fy - push * uy
+            ax = ax + fx.sum(dim=2)
+            ay = ay + fy.sum(dim=2)
+            if self._has_obstacles:
+                sd, nx, ny = self._obstacle_field(px, py)
+                mag = torch.exp((self.agent_radius - sd) / self.obstacle_sigma).clamp(max=1e3) * self._obs_gain
+                ax = ax + mag * nx
+                ay = ay + mag * ny
+            if rx is not None:
+                _, _, _, rfx, rfy = self._social(rx - px, ry - py, vx - rvx, vy - rvy)
+                ax = ax + self.robot_factor * rfx
+                ay = ay + self.robot_factor * rfy
+            vx = vx + ax * hp
+            vy = vy + ay * hp
+            scale = (v0p / torch.sqrt(vx * vx + vy * vy).clamp(min=1e-12)).clamp(max=1.0) * am
+            vx, vy = vx * scale, vy * scale
+            self._px = px + vx * hp
+            self._py = py + vy * hp
+            self._vx, self._vy = vx * f, vy * f
+            self._advance_waypoints()
+
+    @property
+    def state(self) -> torch.Tensor:
+        """``[N, P, 4]`` ``(x, y, vx, vy)``, inactive rows zero (the env's ``"pedestrians"`` key)."""
+        return torch.cat([self.positions, self.velocities], dim=-1)
+
+    @property
+    def targets(self) -> torch.Tensor:
+        """``[N, P, 2]`` the waypoint (or random goal) each agent is heading to."""
+        return torch.stack([self._tx, self._ty], dim=-1)
+
+    @property
+    def waypoint_index(self) -> torch.Tensor:
+        """``[N, P]`` index of the current waypoint in each agent's route cycle."""
+        return self._wp_idx
