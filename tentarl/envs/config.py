@@ -1,0 +1,138 @@
+"""Environment configuration (``configs/env/*.yaml``), mirrored by :class:`EnvConfig`.
+
+Defaults are the authors' numbers (REFERENCE-SETUP "Control and episodes", METHOD section 6).
+
+Examples:
+    >>> from tentarl.envs.config import load_env_config
+    >>> cfg = load_env_config("default")
+    >>> cfg.action_duration, cfg.max_steps, cfg.goal_reward, cfg.failure_reward
+    (0.15, 2000, 8.0, -5.0)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from tentarl.sim.robots import config_dir, dataclass_from_dict
+
+__all__ = ["EnvConfig", "load_env_config"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class EnvConfig:
+    """Physics, episode and reward settings of :class:`tentarl.envs.NavigationEnv`.
+
+    Args:
+        action_duration: simulated time one action is held (s).
+        timestep: MuJoCo time step (s); ``action_duration / timestep`` physics steps per env
+            step (rounded).
+        max_steps: ``n_max``: steps after which an episode is truncated.
+        goal_tolerance: ``tau_target``: the goal is reached within this distance (m).
+        failure_distance: ``tau_fail``: failure when any noise-free LiDAR range is below it (m).
+        contact_failure: a real contact of the robot with anything also ends the episode.
+        goal_reward: ``mu_goal``.
+        failure_reward: ``mu_fail`` (collision or near-collision; terminated).
+        timeout_reward: reward of the truncating step (the authors used ``mu_fail``).
+        progress_weight: ``alpha_target`` of the progress term ``d(t-1) - d(t)``.
+        step_penalty: ``alpha_step_pen``, added every step divided by ``max_steps``.
+        use_depth_camera: cast the depth camera (``False``: LiDAR only; depth keys stay in the
+            specs and hold no valid points).
+        num_threads: threads for the ray casts.
+        world_margin: extra gap between the worlds of the batched model (m).
+        pedestrians_avoid_walls: ``None``: each map's setting; ``False`` reproduces the authors'.
+        pedestrians_react_to_robot: pedestrians feel the robot's social force (off in the paper).
+
+    Examples:
+        >>> from tentarl.envs.config import EnvConfig
+        >>> EnvConfig(max_steps=500).physics_steps
+        15
+    """
+
+    action_duration: float = 0.15
+    timestep: float = 0.01
+    max_steps: int = 2000
+    goal_tolerance: float = 0.25
+    failure_distance: float = 0.25
+    contact_failure: bool = True
+    goal_reward: float = 8.0
+    failure_reward: float = -5.0
+    timeout_reward: float = -5.0
+    progress_weight: float = 0.5
+    step_penalty: float = -5.0
+    use_depth_camera: bool = True
+    num_threads: int = 2
+    world_margin: float = 1.0
+    pedestrians_avoid_walls: bool | None = None
+    pedestrians_react_to_robot: bool = False
+
+    def __post_init__(self) -> None:
+        for name in ("action_duration", "timestep", "goal_tolerance", "world_margin"):
+            val = getattr(self, name)
+            if not isinstance(val, (int, float)) or isinstance(val, bool) or not math.isfinite(val) or val <= 0:
+                raise ValueError(f"{name} must be a finite positive number, got {val!r}")
+        if not (isinstance(self.failure_distance, (int, float)) and self.failure_distance >= 0):
+            raise ValueError(f"failure_distance must be >= 0, got {self.failure_distance!r}")
+        for name in ("goal_reward", "failure_reward", "timeout_reward", "progress_weight", "step_penalty"):
+            val = getattr(self, name)
+            if not isinstance(val, (int, float)) or isinstance(val, bool) or not math.isfinite(val):
+                raise ValueError(f"{name} must be a finite number, got {val!r}")
+        for name in ("max_steps", "num_threads"):
+            val = getattr(self, name)
+            if not isinstance(val, int) or isinstance(val, bool) or val < 1:
+                raise ValueError(f"{name} must be a positive int, got {val!r}")
+        for name in ("contact_failure", "use_depth_camera", "pedestrians_react_to_robot"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be a bool, got {getattr(self, name)!r}")
+        if self.pedestrians_avoid_walls is not None and not isinstance(self.pedestrians_avoid_walls, bool):
+            raise ValueError(f"pedestrians_avoid_walls must be a bool or null, got {self.pedestrians_avoid_walls!r}")
+        if self.timestep > self.action_duration:
+            raise ValueError(f"timestep ({self.timestep}) must not exceed action_duration ({self.action_duration})")
+
+    @property
+    def physics_steps(self) -> int:
+        """MuJoCo steps per env step."""
+        return max(1, int(round(self.action_duration / self.timestep)))
+
+    def replace(self, **changes: Any) -> EnvConfig:
+        """A copy with some fields changed (validated; unknown names raise ValueError).
+
+        Examples:
+            >>> from tentarl.envs.config import EnvConfig
+            >>> EnvConfig().replace(max_steps=10).max_steps
+            10
+        """
+        names = {f.name for f in dataclasses.fields(self)}
+        unknown = sorted(set(changes) - names)
+        if unknown:
+            raise ValueError(f"unknown env option(s) {unknown}; allowed: {sorted(names)}")
+        return dataclasses.replace(self, **changes)
+
+
+def load_env_config(name_or_path: str | Path = "default") -> EnvConfig:
+    """Loads and validates ``configs/env/<name>.yaml`` (or a YAML file path).
+
+    Examples:
+        >>> from tentarl.envs.config import load_env_config
+        >>> load_env_config().timestep
+        0.01
+    """
+    path = Path(name_or_path)
+    if path.suffix not in (".yaml", ".yml"):
+        path = config_dir("env") / f"{name_or_path}.yaml"
+        if not path.is_file():
+            known = sorted(p.stem for p in config_dir("env").glob("*.yaml"))
+            raise ValueError(f"unknown env config {str(name_or_path)!r}; shipped: {known}")
+    elif not path.is_file():
+        raise ValueError(f"env config file {str(path)!r} does not exist")
+    with open(path) as fh:
+        try:
+            data = yaml.safe_load(fh) or {}
+        except yaml.YAMLError as err:
+            raise ValueError(f"{path}: not valid YAML: {err}") from err
+    return dataclass_from_dict(EnvConfig, data, where=str(path))
