@@ -1,0 +1,379 @@
+"""Training configuration: dataclasses mirroring the hydra groups, loading and validation.
+
+``configs/train/default.yaml`` is the primary config; a recipe (``configs/recipe/*.yaml``)
+composes one ``observation``, ``model``, ``ppo`` and ``curriculum`` option. Everything is
+validated when loaded, and a bad value fails with a ``ValueError`` naming it.
+"""
+
+from __future__ import annotations
+
+import importlib.resources
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any
+
+from tentarl.models import ModelConfig
+from tentarl.transforms import ObservationConfig
+
+__all__ = [
+    "PPOConfig",
+    "CurriculumConfig",
+    "TrainConfig",
+    "list_recipes",
+    "compose_config",
+    "load_config",
+    "frames_ndim",
+    "check_compatible",
+]
+
+
+def _from_mapping(cls, data: Mapping[str, Any], prefix: str):
+    known = {f.name for f in fields(cls)}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise ValueError(f"{prefix}: unknown option(s) {unknown}; known: {sorted(known)}")
+    return cls(**dict(data))
+
+
+def _check_int(prefix: str, name: str, value, minimum: int) -> None:
+    if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
+        raise ValueError(f"{prefix}.{name} must be an int >= {minimum}, got {value!r}")
+
+
+def _check_float(prefix: str, name: str, value, lo: float, hi: float, *, lo_open=False) -> None:
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not (
+        (value > lo if lo_open else value >= lo) and value <= hi
+    ):
+        bound = "(" if lo_open else "["
+        raise ValueError(f"{prefix}.{name} must be a number in {bound}{lo}, {hi}], got {value!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class PPOConfig:
+    """PPO hyper-parameters (mirrors ``configs/ppo/*.yaml``).
+
+    ``frames_per_batch`` counts the frames of all worlds in one rollout; it must be a multiple
+    of ``num_envs`` and of ``minibatch_size``.
+
+    Examples:
+        >>> from tentarl.training import PPOConfig
+        >>> PPOConfig().minibatches_per_epoch
+        20
+        >>> PPOConfig(num_envs=3, frames_per_batch=1000)
+        Traceback (most recent call last):
+        ...
+        ValueError: ppo.frames_per_batch (1000) must be a multiple of ppo.num_envs (3)
+    """
+
+    num_envs: int = 1
+    frames_per_batch: int = 1000
+    minibatch_size: int = 50
+    epochs: int = 10
+    lr: float = 2e-4
+    anneal_lr: bool = False
+    gamma: float = 0.99
+    lmbda: float = 0.95
+    clip_epsilon: float = 0.2
+    entropy_coeff: float = 0.001
+    critic_coeff: float = 0.5
+    max_grad_norm: float = 0.5
+    normalize_advantage: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("num_envs", "frames_per_batch", "minibatch_size", "epochs"):
+            _check_int("ppo", name, getattr(self, name), 1)
+        if self.frames_per_batch % self.num_envs:
+            raise ValueError(
+                f"ppo.frames_per_batch ({self.frames_per_batch}) must be a multiple of ppo.num_envs ({self.num_envs})"
+            )
+        if self.frames_per_batch % self.minibatch_size:
+            raise ValueError(
+                f"ppo.frames_per_batch ({self.frames_per_batch}) must be a multiple of ppo.minibatch_size "
+                f"({self.minibatch_size})"
+            )
+        _check_float("ppo", "lr", self.lr, 0.0, 1.0, lo_open=True)
+        _check_float("ppo", "gamma", self.gamma, 0.0, 1.0)
+        _check_float("ppo", "lmbda", self.lmbda, 0.0, 1.0)
+        _check_float("ppo", "clip_epsilon", self.clip_epsilon, 0.0, 10.0, lo_open=True)
+        _check_float("ppo", "entropy_coeff", self.entropy_coeff, 0.0, 10.0)
+        _check_float("ppo", "critic_coeff", self.critic_coeff, 0.0, 100.0)
+        _check_float("ppo", "max_grad_norm", self.max_grad_norm, 0.0, 1e9, lo_open=True)
+
+    @property
+    def minibatches_per_epoch(self) -> int:
+        """``frames_per_batch / minibatch_size``."""
+        return self.frames_per_batch // self.minibatch_size
+
+
+@dataclass(frozen=True, kw_only=True)
+class CurriculumConfig:
+    """The stages (map names) and when to move on (mirrors ``configs/curriculum/*.yaml``).
+
+    A stage ends when its ``stage_frames`` are spent or, if ``success_threshold`` is set, as
+    soon as the success rate over its last ``window`` episodes reaches the threshold (with at
+    least ``window`` episodes seen in the stage).
+
+    Examples:
+        >>> from tentarl.training import CurriculumConfig
+        >>> CurriculumConfig().total_frames
+        1000000
+        >>> CurriculumConfig(stages=["t0s", "t9x"])
+        Traceback (most recent call last):
+        ...
+        ValueError: curriculum.stages: unknown map 't9x'; known: ['m1', 'm2', 'm3', 'm4', 'm5', 't0d', 't0s', 't1d', 't1s', 't2d', 'testing_lvl_1', 'testing_lvl_10', 'testing_lvl_2', 'testing_lvl_3', 'testing_lvl_4', 'testing_lvl_5', 'testing_lvl_6', 'testing_lvl_7', 'testing_lvl_8', 'testing_lvl_9']
+    """
+
+    stages: tuple[str, ...] = ("t0s", "t1s", "t0d", "t1d", "t2d")
+    stage_frames: int = 200_000
+    success_threshold: float | None = None
+    window: int = 100
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "stages", tuple(self.stages))
+        if not self.stages:
+            raise ValueError("curriculum.stages: at least one map is needed")
+        known = available_maps()
+        for name in self.stages:
+            if known and name not in known:
+                raise ValueError(f"curriculum.stages: unknown map {name!r}; known: {sorted(known)}")
+        _check_int("curriculum", "stage_frames", self.stage_frames, 1)
+        _check_int("curriculum", "window", self.window, 1)
+        if self.success_threshold is not None:
+            _check_float("curriculum", "success_threshold", self.success_threshold, 0.0, 1.0)
+
+    @property
+    def total_frames(self) -> int:
+        """Frames of all stages at their full budget."""
+        return self.stage_frames * len(self.stages)
+
+
+def available_maps() -> list[str]:
+    """Map names shipped in ``configs/map`` (empty if the package data is missing)."""
+    try:
+        root = importlib.resources.files("tentarl.configs") / "map"
+        return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".yaml"))
+    except (ModuleNotFoundError, FileNotFoundError, NotADirectoryError):
+        return []
+
+
+def list_recipes() -> list[str]:
+    """Names of the shipped recipes (``configs/recipe/*.yaml``).
+
+    Examples:
+        >>> from tentarl.training import list_recipes
+        >>> "tentabot_1dcnn_fc" in list_recipes(), len(list_recipes())
+        (True, 7)
+    """
+    root = importlib.resources.files("tentarl.configs") / "recipe"
+    return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".yaml"))
+
+
+def frames_ndim(observation: ObservationConfig) -> int:
+    """Dimensions of the per-world frames an observation config produces.
+
+    Examples:
+        >>> from tentarl.training.config import frames_ndim
+        >>> from tentarl.transforms import ObservationConfig
+        >>> frames_ndim(ObservationConfig(layout="image")), frames_ndim(ObservationConfig(kind="laser_rings", layout="channels"))
+        (3, 3)
+    """
+    base = 1 if observation.kind in ("tentabot", "laser") else 3
+    if observation.layout == "flat":
+        return 1
+    if observation.layout == "channels":
+        return 2 if base == 1 else base
+    return 3
+
+
+def check_compatible(observation: ObservationConfig, model: ModelConfig, *, observation_name: str = "") -> None:
+    """Fails with a message naming both when ``model`` cannot take ``observation``'s frames.
+
+    Examples:
+        >>> from tentarl.models import ModelConfig
+        >>> from tentarl.training.config import check_compatible
+        >>> from tentarl.transforms import ObservationConfig
+        >>> check_compatible(ObservationConfig(layout="flat"),
+        ...                  ModelConfig(kind="conv1d", channels=(32,), kernels=(2,), strides=(2,)))
+        Traceback (most recent call last):
+        ...
+        ValueError: model 'conv1d' takes frames with 2 dimension(s), but observation kind='tentabot' layout='flat' gives 1-D frames; use a matching observation (e.g. layout='channels') or model
+    """
+    want = model.frame_ndim
+    have = frames_ndim(observation)
+    if want != have:
+        hint = {1: "flat", 2: "channels", 3: "image"}[want]
+        name = f" {observation_name!r}" if observation_name else ""
+        raise ValueError(
+            f"model {model.kind!r} takes frames with {want} dimension(s), but observation{name} "
+            f"kind={observation.kind!r} layout={observation.layout!r} gives {have}-D frames; use a matching "
+            f"observation (e.g. layout={hint!r}) or model"
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrainConfig:
+    """Everything one training run needs (the resolved hydra config, validated).
+
+    Examples:
+        >>> from tentarl.training import TrainConfig
+        >>> cfg = TrainConfig(recipe_name="tentabot_fc")
+        >>> cfg.frames, cfg.ppo.num_envs
+        (1000000, 1)
+        >>> TrainConfig(total_frames=-5)
+        Traceback (most recent call last):
+        ...
+        ValueError: total_frames must be a positive int (or null for the curriculum's total), got -5
+    """
+
+    recipe_name: str = "custom"
+    observation: ObservationConfig = field(default_factory=ObservationConfig)
+    model: ModelConfig = field(default_factory=ModelConfig)
+    ppo: PPOConfig = field(default_factory=PPOConfig)
+    curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
+    robot: str = "turtlebot3"
+    env: Mapping[str, Any] = field(default_factory=dict)
+    total_frames: int | None = None
+    seed: int = 0
+    device: str = "cpu"
+    env_device: str = "cpu"
+    collector: str = "auto"
+    num_workers: int = 1
+    threads: int | None = None
+    output_dir: str | None = None
+    log_interval: int = 1
+    checkpoint_interval: int = 10
+    progress: bool = True
+    resume: bool = True
+
+    def __post_init__(self) -> None:
+        if self.total_frames is not None and (
+            not isinstance(self.total_frames, int) or isinstance(self.total_frames, bool) or self.total_frames < 1
+        ):
+            raise ValueError(
+                f"total_frames must be a positive int (or null for the curriculum's total), got {self.total_frames!r}"
+            )
+        if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
+            raise ValueError(f"seed must be an int >= 0, got {self.seed!r}")
+        if self.collector not in ("auto", "single", "multi"):
+            raise ValueError(f"collector must be 'auto', 'single' or 'multi', got {self.collector!r}")
+        _check_int("train", "num_workers", self.num_workers, 1)
+        _check_int("train", "log_interval", self.log_interval, 1)
+        _check_int("train", "checkpoint_interval", self.checkpoint_interval, 1)
+        if self.threads is not None:
+            _check_int("train", "threads", self.threads, 1)
+        if self.ppo.num_envs % self.num_workers:
+            raise ValueError(
+                f"ppo.num_envs ({self.ppo.num_envs}) must be a multiple of num_workers ({self.num_workers})"
+            )
+        for name in ("device", "env_device"):
+            dev = getattr(self, name)
+            if not isinstance(dev, str) or not (dev == "cpu" or dev.startswith("cuda")):
+                raise ValueError(f"{name} must be 'cpu' or 'cuda[:i]', got {dev!r}")
+            if dev.startswith("cuda"):
+                import torch
+
+                if not torch.cuda.is_available():
+                    raise ValueError(f"{name}={dev!r} but CUDA is not available on this machine")
+        from tentarl.primitives import ROBOT_PRESETS
+
+        if self.robot not in ROBOT_PRESETS:
+            raise ValueError(f"robot: unknown preset {self.robot!r}; known: {sorted(ROBOT_PRESETS)}")
+        check_compatible(self.observation, self.model)
+
+    @property
+    def frames(self) -> int:
+        """Total frames of the run (``total_frames`` or the curriculum's total)."""
+        return self.total_frames if self.total_frames is not None else self.curriculum.total_frames
+
+    @property
+    def use_multi_collector(self) -> bool:
+        """Whether the run uses a ``MultiSyncCollector`` (``collector`` and ``num_workers``)."""
+        if self.collector == "auto":
+            return self.num_workers > 1
+        return self.collector == "multi"
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> TrainConfig:
+        """Validates a resolved config mapping (e.g. ``OmegaConf.to_container(cfg)``)."""
+        data = dict(data)
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ValueError(f"unknown top-level option(s) {unknown}; known: {sorted(known)}")
+        obs = ObservationConfig.from_dict(data.pop("observation", {}))
+        model = ModelConfig.from_dict(data.pop("model", {}))
+        ppo = _from_mapping(PPOConfig, data.pop("ppo", {}), "ppo")
+        cur = _from_mapping(CurriculumConfig, data.pop("curriculum", {}), "curriculum")
+        name = data.get("recipe_name", "custom")
+        try:
+            check_compatible(obs, model)
+        except ValueError as err:
+            raise ValueError(f"recipe {name!r}: {err}") from None
+        return cls(observation=obs, model=model, ppo=ppo, curriculum=cur, **data)
+
+    def to_dict(self) -> dict[str, Any]:
+        """A plain, YAML-ready dict (the resolved config written next to the logs)."""
+        out = asdict(self)
+        out["env"] = dict(self.env)
+
+        def plain(x):
+            if isinstance(x, tuple):
+                return [plain(v) for v in x]
+            if isinstance(x, dict):
+                return {k: plain(v) for k, v in x.items()}
+            return x
+
+        return plain(out)
+
+
+def compose_config(overrides: Sequence[str] = ()):
+    """The hydra config (an ``omegaconf.DictConfig``) of ``tentarl-train`` with ``overrides``.
+
+    Raises:
+        ValueError: for an unknown recipe (or other group option), naming it and the known ones.
+
+    Examples:
+        >>> from tentarl.training import compose_config
+        >>> compose_config(["recipe=laser_fc", "seed=3"]).model.kind
+        'fc'
+    """
+    from hydra import compose, initialize_config_module
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.errors import ConfigCompositionException, MissingConfigException
+
+    overrides = list(overrides)
+    for o in overrides:
+        key, _, value = o.lstrip("+~").partition("=")
+        if key == "recipe" and value not in list_recipes():
+            raise ValueError(f"unknown recipe {value!r}; known: {list_recipes()}")
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_module("tentarl.configs", version_base="1.3"):
+            return compose("train/default", overrides=overrides)
+    except MissingConfigException as err:
+        raise ValueError(f"bad override in {overrides}: {err}") from None
+    except ConfigCompositionException as err:
+        cause = err.__cause__ or err
+        raise ValueError(f"bad override in {overrides}: {cause}") from None
+    finally:
+        GlobalHydra.instance().clear()
+
+
+def load_config(overrides: Sequence[str] = ()) -> TrainConfig:
+    """Composes and validates the training config for command-line style ``overrides``.
+
+    Examples:
+        >>> from tentarl.training import load_config
+        >>> cfg = load_config(["recipe=tentabot_1dcnn_fc", "ppo=fast", "total_frames=4096"])
+        >>> cfg.model.kind, cfg.observation.layout, cfg.ppo.num_envs, cfg.frames
+        ('conv1d', 'channels', 32, 4096)
+        >>> load_config(["recipe=tentabot_2dcnn_fc", "model=fc"])
+        Traceback (most recent call last):
+        ...
+        ValueError: recipe 'tentabot_2dcnn_fc': model 'fc' takes frames with 1 dimension(s), but observation kind='tentabot' layout='image' gives 3-D frames; use a matching observation (e.g. layout='flat') or model
+    """
+    from omegaconf import OmegaConf
+
+    cfg = compose_config(overrides)
+    data = OmegaConf.to_container(cfg, resolve=True)
+    return TrainConfig.from_dict(data)

@@ -1,0 +1,345 @@
+"""PPO over TorchRL collectors, GAE and ClipPPOLoss, with a map curriculum.
+
+Reads top to bottom like the pytorch/rl ``sota-implementations/ppo`` scripts: build the env
+(raw navigation env + the variant's observation transforms), the actor and critic, the loss
+and the collector; then per batch: advantages (GAE), a few epochs of minibatch updates,
+logging, checkpoints and the curriculum check.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.collectors import Collector, MultiSyncCollector
+from torchrl.envs import Compose, InitTracker, RewardSum, TransformedEnv
+from torchrl.objectives import ClipPPOLoss
+from torchrl.objectives.value import GAE
+
+from tentarl.models import build_actor_critic
+from tentarl.training.checkpoint import CHECKPOINT_NAME, load_checkpoint, save_checkpoint
+from tentarl.training.config import TrainConfig
+from tentarl.training.curriculum import Curriculum
+from tentarl.training.logging import ProgressBar, RunLogger
+from tentarl.transforms import FRAMES_KEY, VECTOR_KEYS, build_observation_transforms
+
+__all__ = ["make_training_env", "episode_stats", "PPOTrainer", "train"]
+
+
+def _make_env(**kwargs):
+    try:
+        from tentarl.envs import make_env
+    except ImportError as err:  # pragma: no cover - only before the env package exists
+        raise ImportError("tentarl.envs.make_env is needed for training") from err
+    return make_env(**kwargs)
+
+
+def make_training_env(config: TrainConfig, map_name: str, *, num_envs: int, seed: int) -> TransformedEnv:
+    """The navigation env of ``map_name`` with the variant's observation transforms.
+
+    Adds ``InitTracker`` (``"is_init"``) and ``RewardSum`` (``"episode_reward"``) for logging.
+
+    Examples:
+        >>> from tentarl.training import load_config, make_training_env
+        >>> cfg = load_config(["recipe=laser_fc"])
+        >>> env = make_training_env(cfg, "t0s", num_envs=2, seed=0)   # doctest: +SKIP
+        >>> env.observation_spec["observation"].shape                 # doctest: +SKIP
+        torch.Size([2, 450])
+    """
+    base = _make_env(map=map_name, robot=config.robot, num_envs=num_envs, seed=seed,
+                     device=config.env_device, **dict(config.env))
+    obs = build_observation_transforms(config.observation, base, robot=config.robot)
+    return TransformedEnv(base, Compose(InitTracker(), *obs, RewardSum(in_keys=["reward"], out_keys=["episode_reward"])))
+
+
+def _env_factory(config: TrainConfig, map_name: str, num_envs: int, seed: int):
+    return make_training_env(config, map_name, num_envs=num_envs, seed=seed)
+
+
+def episode_stats(batch: TensorDictBase) -> dict[str, Any]:
+    """Outcomes of the episodes that ended in a collected batch.
+
+    Returns a dict with ``episodes`` (count), ``returns``, ``success``, ``collision`` and
+    ``timeout`` (one entry per finished episode; bool tensors for the last three).
+    """
+    nxt = batch.get("next")
+    done = nxt.get("done").reshape(-1)
+    out = {"episodes": int(done.sum())}
+    ret = nxt.get("episode_reward", None)
+    out["returns"] = ret.reshape(-1)[done] if ret is not None else torch.zeros(0)
+    for name, key in (("success", ("metrics", "goal_reached")), ("collision", ("metrics", "collision"))):
+        v = nxt.get(key, None)
+        out[name] = v.reshape(-1)[done].bool() if v is not None else torch.zeros(0, dtype=torch.bool)
+    trunc = nxt.get("truncated", None)
+    out["timeout"] = trunc.reshape(-1)[done].bool() if trunc is not None else torch.zeros(0, dtype=torch.bool)
+    return out
+
+
+@dataclass
+class _Stats:
+    episodes: int = 0
+    returns: float = 0.0
+    success: float = 0.0
+    collision: float = 0.0
+    timeout: float = 0.0
+
+
+class PPOTrainer:
+    """One PPO run: networks, optimiser, curriculum, logs and checkpoints in ``output_dir``.
+
+    Args:
+        config: the validated training config.
+        output_dir: run folder (config.yaml, log.csv, tensorboard/, checkpoint.pt). An existing
+            checkpoint there is resumed when ``config.resume`` is true.
+
+    Examples:
+        >>> from tentarl.training import PPOTrainer, load_config
+        >>> cfg = load_config(["recipe=tentabot_fc", "total_frames=64", "ppo.frames_per_batch=32",
+        ...                    "ppo.num_envs=2", "ppo.minibatch_size=16", "progress=false"])
+        >>> summary = PPOTrainer(cfg, output_dir="/tmp/tentarl-doc-run").run()  # doctest: +SKIP
+    """
+
+    def __init__(self, config: TrainConfig, *, output_dir: str | os.PathLike) -> None:
+        self.config = config
+        self.output_dir = os.fspath(output_dir)
+        os.makedirs(self.output_dir, exist_ok=True)
+        if config.threads is not None:
+            torch.set_num_threads(config.threads)
+        torch.manual_seed(config.seed)
+        self.device = torch.device(config.device)
+        self.curriculum = Curriculum(config.curriculum)
+        self.frames = 0
+        self.iteration = 0
+        self.elapsed = 0.0
+        self.resumed = False
+        ckpt_path = os.path.join(self.output_dir, CHECKPOINT_NAME)
+        state = load_checkpoint(ckpt_path) if (config.resume and os.path.isfile(ckpt_path)) else None
+        if state is not None:
+            self.curriculum.load_state_dict(state["curriculum"])
+        # the networks need the specs: build one small env of the current stage
+        probe = make_training_env(config, self.curriculum.map_name, num_envs=1, seed=config.seed)
+        self.frame_shape = list(probe.observation_spec[FRAMES_KEY].shape[1:])
+        self.vector_dim = sum(int(probe.observation_spec[k].shape[-1]) for k in VECTOR_KEYS)
+        self.num_actions = int(probe.action_spec.space.n)
+        self.actor, self.critic = build_actor_critic(
+            config.model, observation_spec=probe.observation_spec, action_spec=probe.action_spec_unbatched,
+            frames_key=FRAMES_KEY, vector_keys=VECTOR_KEYS, device=self.device)
+        probe.close()
+        ppo = config.ppo
+        self.loss = ClipPPOLoss(self.actor, self.critic, clip_epsilon=ppo.clip_epsilon,
+                                entropy_coeff=ppo.entropy_coeff, critic_coeff=ppo.critic_coeff,
+                                normalize_advantage=ppo.normalize_advantage, loss_critic_type="l2")
+        self.advantage = GAE(gamma=ppo.gamma, lmbda=ppo.lmbda, value_network=self.critic, average_gae=False)
+        self.optim = torch.optim.Adam(self.loss.parameters(), lr=ppo.lr, eps=1e-5)
+        self._generator = torch.Generator().manual_seed(config.seed + 1)
+        if state is not None:
+            self._load(state)
+        self.logger = RunLogger(self.output_dir)
+        self._write_config()
+
+    # -- state ---------------------------------------------------------------------------
+    @property
+    def policy_net(self) -> torch.nn.Module:
+        """The plain ``nn.Module`` mapping (frames, target, previous_action) to logits."""
+        return self.actor.module[0].module
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything a resume needs, plus what ``tentarl-export`` needs to rebuild the actor."""
+        return {
+            "actor": self.actor.state_dict(),
+            "critic": self.critic.state_dict(),
+            "optim": self.optim.state_dict(),
+            "curriculum": self.curriculum.state_dict(),
+            "frames": self.frames,
+            "iteration": self.iteration,
+            "elapsed": self.elapsed,
+            "torch_rng": torch.get_rng_state(),
+            "generator": self._generator.get_state(),
+            "config": self.config.to_dict(),
+            "policy": self.policy_net.state_dict(),
+            "frame_shape": self.frame_shape,
+            "vector_dim": self.vector_dim,
+            "num_actions": self.num_actions,
+        }
+
+    def _load(self, state: dict[str, Any]) -> None:
+        try:
+            self.actor.load_state_dict(state["actor"])
+            self.critic.load_state_dict(state["critic"])
+        except RuntimeError as err:
+            raise ValueError(
+                f"the checkpoint in {self.output_dir!r} was written by a different network or observation "
+                f"(recipe {state.get('config', {}).get('recipe_name')!r}); use another output_dir or resume=false"
+                f": {str(err).splitlines()[0]}"
+            ) from None
+        self.optim.load_state_dict(state["optim"])
+        self.frames = int(state["frames"])
+        self.iteration = int(state["iteration"])
+        self.elapsed = float(state["elapsed"])
+        torch.set_rng_state(state["torch_rng"])
+        self._generator.set_state(state["generator"])
+        self.resumed = True
+
+    def save(self) -> None:
+        """Writes ``checkpoint.pt`` atomically."""
+        save_checkpoint(self.state_dict(), os.path.join(self.output_dir, CHECKPOINT_NAME))
+
+    def _write_config(self) -> None:
+        import yaml
+
+        path = os.path.join(self.output_dir, "config.yaml")
+        tmp = path + ".tmp"
+        with open(tmp, "w") as f:
+            yaml.safe_dump(self.config.to_dict(), f, sort_keys=False)
+        os.replace(tmp, path)
+
+    # -- collection ----------------------------------------------------------------------
+    def make_collector(self, map_name: str):
+        """A ``Collector`` (one process) or ``MultiSyncCollector`` (``num_workers`` processes)."""
+        cfg = self.config
+        ppo = cfg.ppo
+        seed = cfg.seed * 1000 + 10 * self.curriculum.stage + self.iteration % 7919
+        common = dict(frames_per_batch=ppo.frames_per_batch, total_frames=-1, policy_device=cfg.device,
+                      env_device=cfg.env_device, storing_device=cfg.device)
+        if cfg.use_multi_collector:
+            per = ppo.num_envs // cfg.num_workers
+            fns = [functools.partial(_env_factory, cfg, map_name, per, seed + 101 * w) for w in range(cfg.num_workers)]
+            return MultiSyncCollector(fns, self.actor, cat_results="stack", **common)
+        env = make_training_env(cfg, map_name, num_envs=ppo.num_envs, seed=seed)
+        return Collector(env, self.actor, **common)
+
+    # -- update --------------------------------------------------------------------------
+    def update(self, batch: TensorDictBase) -> dict[str, float]:
+        """GAE on the batch ``[N, T]``, then ``epochs`` passes of shuffled minibatches."""
+        ppo = self.config.ppo
+        if ppo.anneal_lr:
+            frac = max(1.0 - self.frames / self.config.frames, 0.0)
+            for g in self.optim.param_groups:
+                g["lr"] = ppo.lr * frac
+        with torch.no_grad():
+            self.advantage(batch)
+        data = batch.reshape(-1)
+        n = data.shape[0]
+        mb = min(ppo.minibatch_size, n)
+        totals: dict[str, float] = {}
+        count = 0
+        params = list(self.loss.parameters())
+        for _ in range(ppo.epochs):
+            perm = torch.randperm(n, generator=self._generator).to(data.device)
+            for start in range(0, n - mb + 1, mb):
+                sub = data[perm[start:start + mb]]
+                out = self.loss(sub)
+                loss = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
+                self.optim.zero_grad(set_to_none=True)
+                loss.backward()
+                gn = torch.nn.utils.clip_grad_norm_(params, ppo.max_grad_norm)
+                self.optim.step()
+                for k, v in out.items():
+                    if isinstance(v, torch.Tensor) and v.numel() == 1:
+                        totals[k] = totals.get(k, 0.0) + float(v.detach())
+                totals["grad_norm"] = totals.get("grad_norm", 0.0) + float(gn)
+                count += 1
+        return {k: v / max(count, 1) for k, v in totals.items()}
+
+    # -- loop ----------------------------------------------------------------------------
+    def run(self) -> dict[str, Any]:
+        """Trains until ``config.frames``; returns a summary (frames, seconds, frames/s, ...)."""
+        cfg = self.config
+        total = cfg.frames
+        bar = ProgressBar(total, initial=self.frames, enabled=cfg.progress)
+        window_success: list[bool] = []
+        start_frames, start_time = self.frames, time.monotonic()
+        last = {}
+        try:
+            while self.frames < total:
+                map_name = self.curriculum.map_name
+                collector = self.make_collector(map_name)
+                try:
+                    t_iter = time.monotonic()
+                    for batch in collector:
+                        t_collected = time.monotonic()
+                        frames = int(batch.numel())
+                        stats = episode_stats(batch)
+                        losses = self.update(batch)
+                        collector.update_policy_weights_()
+                        t_done = time.monotonic()
+                        self.frames += frames
+                        self.iteration += 1
+                        self.elapsed += t_done - t_iter
+                        self.curriculum.record(frames=frames, successes=stats["success"])
+                        window_success = (window_success + stats["success"].tolist())[-100:]
+                        last = self._log_row(stats, losses, frames, t_iter, t_collected, t_done, map_name)
+                        bar.update(self.frames, success=self.curriculum.success_rate
+                                   if self.curriculum.stage_episodes else float("nan"))
+                        if self.iteration % cfg.checkpoint_interval == 0:
+                            self.save()
+                        t_iter = time.monotonic()
+                        if self.frames >= total:
+                            break
+                        if self.curriculum.should_advance():
+                            self.curriculum.advance()
+                            self.save()
+                            break
+                finally:
+                    collector.shutdown()
+        finally:
+            bar.close()
+            self.save()
+            self.logger.close()
+        wall = time.monotonic() - start_time
+        return {
+            "frames": self.frames,
+            "seconds": wall,
+            "frames_per_second": (self.frames - start_frames) / wall if wall > 0 else float("nan"),
+            "stage": self.curriculum.stage,
+            "map": self.curriculum.map_name,
+            "success_rate_window": self.curriculum.success_rate,
+            "curriculum": self.curriculum.history,
+            "last": last,
+            "resumed": self.resumed,
+            "output_dir": self.output_dir,
+        }
+
+    def _log_row(self, stats, losses, frames, t0, t1, t2, map_name) -> dict[str, Any]:
+        n_ep = stats["episodes"]
+
+        def rate(x):
+            return float(x.float().mean()) if n_ep else float("nan")
+
+        row = {
+            "frames": self.frames,
+            "iteration": self.iteration,
+            "time": round(self.elapsed, 3),
+            "stage": self.curriculum.stage,
+            "map": map_name,
+            "fps": frames / max(t2 - t0, 1e-9),
+            "collect_fps": frames / max(t1 - t0, 1e-9),
+            "update_seconds": t2 - t1,
+            "episodes": n_ep,
+            "episode_return": float(stats["returns"].mean()) if n_ep else float("nan"),
+            "success_rate": rate(stats["success"]),
+            "collision_rate": rate(stats["collision"]),
+            "timeout_rate": rate(stats["timeout"]),
+            "success_rate_window": self.curriculum.success_rate,
+            "lr": self.optim.param_groups[0]["lr"],
+            **losses,
+        }
+        if self.iteration % self.config.log_interval == 0:
+            self.logger.log(row)
+        return row
+
+
+def train(config: TrainConfig, *, output_dir: str | os.PathLike | None = None) -> dict[str, Any]:
+    """Runs (or resumes) one training run; see :class:`PPOTrainer`.
+
+    Examples:
+        >>> from tentarl.training import load_config, train
+        >>> summary = train(load_config(["total_frames=2000"]), output_dir="/tmp/run")  # doctest: +SKIP
+    """
+    out = output_dir or config.output_dir or os.path.join("runs", f"{config.recipe_name}-seed{config.seed}")
+    return PPOTrainer(config, output_dir=out).run()
