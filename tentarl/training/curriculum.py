@@ -31,7 +31,7 @@ class Curriculum:
         >>> cur.record(frames=100, successes=torch.tensor([False, True]))
         >>> cur.should_advance()     # last 4 episodes: 3 of 4 = 0.75 < 0.8
         False
-        >>> cur.record(frames=100, successes=torch.tensor([True, True]))
+        >>> cur.record(frames=100, successes=torch.tensor([True, True, True]))
         >>> cur.should_advance(), cur.advance(), cur.map_name, cur.stage_frames_done
         (True, True, 't1s', 0)
     """
