@@ -107,6 +107,15 @@ def _lidar_info(env) -> tuple[Any, float, float, tuple[float, float]]:
     return lidar.angles, float(lidar.range_min), float(lidar.range_max), tuple(origin)[:2]
 
 
+def _raw_sensor_keys(env) -> list:
+    """The leaf keys under ``"sensors"`` of ``env``'s observation spec (ExcludeTransform takes leaves)."""
+    spec = getattr(env, "observation_spec", None)
+    if spec is None or "sensors" not in spec.keys():
+        return [("sensors", "lidar_ranges"), ("sensors", "lidar_points"), ("sensors", "lidar_valid"),
+                ("sensors", "depth_points"), ("sensors", "depth_valid")]
+    return [("sensors", *((k,) if isinstance(k, str) else k)) for k in spec["sensors"].keys(True, True)]
+
+
 def build_observation_transforms(config: ObservationConfig, env, *, robot: str | None = None) -> Compose:
     """The transforms that turn ``env``'s raw output into the variant's policy inputs.
 
@@ -158,7 +167,7 @@ def build_observation_transforms(config: ObservationConfig, env, *, robot: str |
     prims = env.primitives
     transforms.append(PreviousAction(prims.actions, rest_index=prims.rest_action_index))
     if config.drop_raw:
-        transforms.append(ExcludeTransform("sensors", source))
+        transforms.append(ExcludeTransform(*_raw_sensor_keys(env), source))
     return Compose(*transforms)
 
 
