@@ -23,16 +23,16 @@ from tentarl.primitives import ROBOT_PRESETS
 from tentarl.scenes import synthetic_room_points
 
 
-def measure(fn, *, seconds: float, sync=lambda: None) -> float:
+def measure(fn, *, seconds: float, sync=lambda: None, clock=time.perf_counter) -> float:
     """Seconds per call: warm up once, then repeat for at least ``seconds`` (3 calls minimum)."""
     fn()
     sync()
-    calls, start = 0, time.perf_counter()
-    while calls < 3 or time.perf_counter() - start < seconds:
+    calls, start = 0, clock()
+    while calls < 3 or clock() - start < seconds:
         fn()
         calls += 1
     sync()
-    return (time.perf_counter() - start) / calls
+    return (clock() - start) / calls
 
 
 def main() -> None:
@@ -42,27 +42,35 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=2.0, help="minimum time per measurement")
     parser.add_argument("--mode", choices=["radius", "box"], default="radius")
     parser.add_argument("--no-cuda", action="store_true")
+    parser.add_argument(
+        "--clock",
+        choices=["process", "wall"],
+        default="process",
+        help="CPU rows: process CPU time (robust on a shared machine; equals wall time on an idle one "
+        "with one thread) or wall time. CUDA rows always use wall time.",
+    )
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     occ = TrajectoryOccupancy.from_preset("turtlebot3", mode=args.mode)
     vc = occ.classification
     footprint = ROBOT_PRESETS["turtlebot3"].footprint
     print(f"# tentarl occupancy benchmark: torch {torch.__version__}, {platform.processor() or platform.machine()}, "
-          f"{args.threads} CPU thread(s)")
+          f"{args.threads} CPU thread(s), CPU clock: {args.clock}")
     print(f"# K={vc.num_trajectories} T={vc.num_samples} V={vc.num_voxels} entries L={vc.num_entries} mode={args.mode}")
     devices = ["cpu"] + (["cuda"] if torch.cuda.is_available() and not args.no_cuda else [])
     print(f"{'device':6} {'batch':>6} {'occupied/obs':>12} {'dense obs/s':>12} {'sparse obs/s':>13} {'sparse/dense':>12} {'voxelize obs/s':>15}")
     for device in devices:
         vcd = vc.to(device)
         sync = torch.cuda.synchronize if device == "cuda" else (lambda: None)
+        clock = time.process_time if device == "cpu" and args.clock == "process" else time.perf_counter
         for batch in args.batches:
             pts, valid = synthetic_room_points(batch=batch, seed=batch)
             pts, valid = pts.to(device), valid.to(device)
             sigma = occ.grid.voxelize(pts, valid=valid, footprint=footprint)
             occupied = float((sigma > 0).sum(-1).float().mean())
-            t_vox = measure(lambda: occ.grid.voxelize(pts, valid=valid, footprint=footprint), seconds=args.seconds, sync=sync)
-            t_dense = measure(lambda: occupancy_values(sigma, vcd, method="dense"), seconds=args.seconds, sync=sync)
-            t_sparse = measure(lambda: occupancy_values(sigma, vcd, method="sparse"), seconds=args.seconds, sync=sync)
+            t_vox = measure(lambda: occ.grid.voxelize(pts, valid=valid, footprint=footprint), seconds=args.seconds, sync=sync, clock=clock)
+            t_dense = measure(lambda: occupancy_values(sigma, vcd, method="dense"), seconds=args.seconds, sync=sync, clock=clock)
+            t_sparse = measure(lambda: occupancy_values(sigma, vcd, method="sparse"), seconds=args.seconds, sync=sync, clock=clock)
             print(f"{device:6} {batch:6d} {occupied:12.0f} {batch / t_dense:12.0f} {batch / t_sparse:13.0f} "
                   f"{t_dense / t_sparse:11.1f}x {batch / t_vox:15.0f}", flush=True)
 

@@ -415,8 +415,8 @@ def _occupied(flat: torch.Tensor) -> torch.Tensor:
     if mask.numel() % 8 or not mask.is_contiguous():
         return torch.nonzero(mask).squeeze(1)
     words = torch.nonzero(mask.view(torch.int64)).squeeze(1)
-    pos = (words[:, None] * 8 + torch.arange(8, device=flat.device)).reshape(-1)
-    return pos[mask[pos]]
+    pos = (words.unsqueeze(1) * 8 + torch.arange(8, device=flat.device)).reshape(-1)
+    return pos.masked_select(mask.index_select(0, pos))
 
 
 def _sparse(sigma: torch.Tensor, voxels: VoxelClassification, sigma_max: float) -> tuple[torch.Tensor, torch.Tensor]:
@@ -426,25 +426,26 @@ def _sparse(sigma: torch.Tensor, voxels: VoxelClassification, sigma_max: float) 
     K, T = voxels.num_trajectories, voxels.num_samples
     flat = sigma.reshape(-1)
     occ = _occupied(flat)
-    vals = flat[occ]
+    vals = flat.index_select(0, occ)
     _check_values(vals, sigma_max)
-    b = occ // V
+    b = torch.div(occ, V, rounding_mode="floor")
     v = occ - b * V
-    start = idx.voxel_ptr[v]
-    counts = idx.voxel_ptr[v + 1] - start
+    start = idx.voxel_ptr.index_select(0, v)
+    counts = idx.voxel_ptr.index_select(0, v + 1) - start
     owner = torch.repeat_interleave(counts)  # occupied-voxel index of each touched entry
     shift = start - (torch.cumsum(counts, 0) - counts)
-    entry = torch.arange(owner.shape[0], device=sigma.device) + shift[owner]
+    entry = torch.arange(owner.shape[0], device=sigma.device) + shift.index_select(0, owner)
     # slot = (b * K + j) * T + m: batch element, trajectory and sample of each touched entry
-    slot = (b * (K * T))[owner] + idx.trajectory_sample[entry]
+    slot = (b * (K * T)).index_select(0, owner) + idx.trajectory_sample.index_select(0, entry)
     key = torch.div(slot, T, rounding_mode="floor")
     m = slot - key * T
     u = torch.full((B * K,), T, dtype=torch.long, device=sigma.device)
-    u.scatter_reduce_(0, key, torch.where(idx.priority[entry], m, T), reduce="amin")
-    contrib = torch.where(m < u[key], vals[owner] * idx.weight[entry], 0.0)
+    u.scatter_reduce_(0, key, torch.where(idx.priority.index_select(0, entry), m, T), reduce="amin")
+    weight = vals.index_select(0, owner) * idx.weight.index_select(0, entry)
+    contrib = torch.where(m < u.index_select(0, key), weight, 0.0)
     num = torch.zeros(B * K, dtype=sigma.dtype, device=sigma.device).index_add_(0, key, contrib)
-    tail_at = torch.arange(K, device=sigma.device).repeat(B) * (T + 1) + u
-    num = num + sigma_max * idx.tail_weight[tail_at]
+    tail_at = (torch.arange(K, device=sigma.device) * (T + 1)).repeat(B) + u
+    num = num + sigma_max * idx.tail_weight.index_select(0, tail_at)
     H = num.reshape(B, K) / (sigma_max * idx.total_weight)
     return H, u.reshape(B, K)
 

@@ -1,0 +1,23 @@
+"""The Python snippets of the docs run as written (each page's blocks in order, one namespace)."""
+
+import re
+from pathlib import Path
+
+import pytest
+
+DOCS = Path(__file__).resolve().parents[1] / "docs"
+PAGES = ["method.md"]
+
+
+def python_blocks(text: str) -> list[str]:
+    return re.findall(r"```python\n(.*?)```", text, flags=re.S)
+
+
+@pytest.mark.parametrize("page", PAGES)
+def test_doc_snippets_run(page):
+    blocks = python_blocks((DOCS / page).read_text())
+    assert blocks, f"{page} has no python snippet"
+    namespace: dict = {}
+    for i, block in enumerate(blocks):
+        code = compile(block, f"{page}[block {i}]", "exec")
+        exec(code, namespace)  # noqa: S102 - the docs' own examples
