@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+import functools
 from collections.abc import Sequence
 from typing import Literal
 
@@ -15,6 +17,12 @@ from tentarl.occupancy import TrajectoryOccupancy
 from tentarl.primitives import ROBOT_PRESETS, Box, MotionPrimitives
 
 __all__ = ["OccupancyEncoder", "sensor_keys"]
+
+
+@functools.lru_cache(maxsize=8)
+def _preset_occupancy(name: str, mode: str, items: tuple) -> TrajectoryOccupancy:
+    """Classification of a preset, computed once per process (it takes seconds)."""
+    return TrajectoryOccupancy.from_preset(name, mode=mode, **dict(items))
 
 NestedKey = str | tuple[str, ...]
 
@@ -149,7 +157,13 @@ class OccupancyEncoder(Transform):
         preset = ROBOT_PRESETS[name]
         options = {k: kwargs.pop(k) for k in ("footprint", "point_keys", "min_height", "out_key") if k in kwargs}
         options.setdefault("footprint", preset.footprint)
-        occupancy = TrajectoryOccupancy.from_preset(name, mode=mode, **kwargs)
+        try:
+            key = (name, mode, tuple(sorted(kwargs.items())))
+            hash(key)
+        except TypeError:  # unhashable settings (e.g. a callable weight in a list): no cache
+            occupancy = TrajectoryOccupancy.from_preset(name, mode=mode, **kwargs)
+        else:
+            occupancy = copy.deepcopy(_preset_occupancy(*key))
         return cls.from_occupancy(occupancy, sensors=sensors, **options)
 
     @property
