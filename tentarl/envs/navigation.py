@@ -49,6 +49,7 @@ Examples:
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Sequence
 
 import numpy as np
@@ -64,7 +65,7 @@ from tentarl.sensors.lidar import lidar_directions, process_lidar
 from tentarl.sensors.mount import transform_points
 from tentarl.sensors.raycast import RayBatch, RayCaster
 from tentarl.sim.maps import MapSpec
-from tentarl.sim.mjcf import GEOM_GROUPS, build_world_model
+from tentarl.sim.mjcf import GEOM_GROUPS, build_ray_scene, build_world_model
 from tentarl.sim.robots import Robot, load_robot
 
 __all__ = ["NavigationEnv"]
@@ -150,12 +151,24 @@ class NavigationEnv(EnvBase):
         self.mj_data = mujoco.MjData(self.mj_model)
         self._mj = mujoco
         self._nstep = self.config.physics_steps
+        # ray scenes: one small model per distinct map, one MjData per world
+        scene_models: dict[int, object] = {}
+        scenes = []
+        for m in maps:
+            if id(m) not in scene_models:
+                scene_models[id(m)] = build_ray_scene(m)
+            sm = scene_models[id(m)]
+            scenes.append((sm, mujoco.MjData(sm)))
         self._caster = RayCaster(
-            self.mj_model,
+            scenes,
             num_threads=self.config.num_threads,
             geomgroup=(GEOM_GROUPS["static"], GEOM_GROUPS["pedestrian"]),
         )
-        self._static_geom = self.mj_model.geom_group == GEOM_GROUPS["static"]
+        # static geoms come first in a ray scene, pedestrians after
+        self._num_static = torch.tensor(
+            [int((sm.geom_group == GEOM_GROUPS["static"]).sum()) for sm, _ in scenes]
+        )
+        self._origin_shift = np.concatenate([self.layout.offsets, np.zeros((n, 1))], axis=1)
         self._offsets = torch.from_numpy(self.layout.offsets)  # [N, 2] float64
         lay = self.layout
         self._qx, self._qy, self._qyaw = (lay.qpos_base[:, k] for k in range(3))
@@ -193,7 +206,6 @@ class NavigationEnv(EnvBase):
         self._ped_valid = mocap >= 0  # [N, Pm]
         self._ped_mocap = mocap[self._ped_valid]
         self._ped_yaw = np.zeros(mocap.shape)
-        self._ped_height = np.array([m.pedestrian_size[2] for m in maps])
 
         # ---- episode state
         self._generator = torch.Generator().manual_seed(int(seed))
@@ -204,6 +216,8 @@ class NavigationEnv(EnvBase):
         self._prev_xy = torch.zeros(n, 2, dtype=torch.float64)
         self._actions = self.primitives.actions.to(torch.float64).numpy()
         self._map_groups = self._group_maps(maps)
+        #: seconds spent per stage when profiling (set to ``{}`` to start; see benchmarks/bench_env.py)
+        self.timings: dict[str, float] | None = None
         self._make_specs()
 
     # ------------------------------------------------------------------ specs
@@ -301,6 +315,10 @@ class NavigationEnv(EnvBase):
         d = self.mj_data
         d.mocap_pos[self._ped_mocap] = world[self._ped_valid]
         d.mocap_quat[self._ped_mocap] = quat[self._ped_valid]
+        # the same bodies in the ray scenes (map frame)
+        local = world.copy()
+        local[..., :2] = pos
+        self._caster.move_mocap(local, quat)
 
     def _contacts(self) -> np.ndarray:
         d = self.mj_data
@@ -322,20 +340,22 @@ class NavigationEnv(EnvBase):
         site_mat = d.site_xmat.reshape(-1, 3, 3)
         li = self._lidar_site
         lidar = RayBatch(
-            origins=site_pos[li],
-            directions=np.einsum("nij,rj->nri", site_mat[li], self._lidar_dirs_np),
+            origins=site_pos[li] - self._origin_shift,
+            directions=np.matmul(self._lidar_dirs_np, site_mat[li].transpose(0, 2, 1)),
             cutoff=self.lidar.range_max,
         )
         batches = [lidar]
         if self._use_depth:
             di = self._depth_site
             depth = RayBatch(
-                origins=site_pos[di],
-                directions=np.einsum("nij,rj->nri", site_mat[di], self._depth_dirs_np),
+                origins=site_pos[di] - self._origin_shift,
+                directions=np.matmul(self._depth_dirs_np, site_mat[di].transpose(0, 2, 1)),
                 cutoff=self.depth_camera.cutoff,
             )
             batches.append(depth)
-        self._caster.cast(d, batches)
+        tic = time.perf_counter()
+        self._caster.cast(batches)
+        self._tick("ray_casts", tic)
 
         # sensor -> R transforms from the kinematic chain
         if self._static_T is not None:
@@ -347,7 +367,8 @@ class NavigationEnv(EnvBase):
         reading = process_lidar(torch.from_numpy(lidar.dist), self._lidar_dirs, self.lidar, generator=gen)
         lidar_r = transform_points(reading.points, transforms[self.lidar.site])
         lidar_r = torch.where(reading.valid[..., None], lidar_r, 0.0)
-        static_hit = torch.from_numpy(self._static_geom[np.maximum(lidar.geomid, 0)] & (lidar.geomid >= 0))
+        gid = torch.from_numpy(lidar.geomid)
+        static_hit = (gid >= 0) & (gid < self._num_static[:, None])
         closest_obs = torch.where(static_hit, reading.true_ranges, math.inf).amin(dim=-1)
         out = {
             "lidar_ranges": reading.ranges,
@@ -408,6 +429,12 @@ class NavigationEnv(EnvBase):
             batch_size=[n],
         )
         return td.to(dev) if dev is not None and dev != torch.device("cpu") else td
+
+    def _tick(self, key: str, tic: float) -> float:
+        now = time.perf_counter()
+        if self.timings is not None:
+            self.timings[key] = self.timings.get(key, 0.0) + now - tic
+        return now
 
     def _refresh(self) -> None:
         # geom poses and contacts of the current state (mj_step leaves them one sub-step behind)
@@ -476,10 +503,13 @@ class NavigationEnv(EnvBase):
         d.ctrl[ctrl[:, 1]] = 0.0
         d.ctrl[ctrl[:, 2]] = vw[:, 1]
         robot_xy = self._prev_xy if cfg.pedestrians_react_to_robot else None
+        tic = time.perf_counter()
         self.pedestrian_sim.step(cfg.action_duration, robot_xy=robot_xy)
+        tic = self._tick("pedestrians", tic)
         self._place_pedestrians()
         self._mj.mj_step(self.mj_model, d, self._nstep)
         self._refresh()
+        self._tick("physics", tic)
 
         pose, vel = self._robot_state()
         sensed = self._sense()

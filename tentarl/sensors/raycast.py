@@ -2,12 +2,9 @@
 
 ``mj_multiRay(m, d, pnt, vec, geomgroup, flg_static, bodyexclude, geomid, dist, normal, nray,
 cutoff)`` casts ``nray`` rays from one point; a miss gives ``dist = -1``. :class:`RayCaster`
-makes one such call per world and per sensor, spread over a small thread pool (MuJoCo releases
-the GIL). ``mj_multiRay`` uses the ``MjData`` stack for scratch memory, so each extra thread
-casts on its own ``MjData`` into which the geom poses are copied first.
-
-The robot's own geoms are excluded by geom group (only the static and pedestrian groups are
-cast against), so no ``bodyexclude`` is needed, even for robots of several bodies.
+makes one such call per world and per sensor, in a small per-world *ray scene* (the world's
+static geometry and its pedestrians; the robot is not in it, so no ``bodyexclude`` is needed),
+spread over a small thread pool (MuJoCo releases the GIL).
 
 Examples:
     >>> import mujoco, numpy as np
@@ -17,7 +14,7 @@ Examples:
     >>> d = mujoco.MjData(m); mujoco.mj_forward(m, d)
     >>> batch = RayBatch(origins=np.array([[0.0, 0, 0.5]]), directions=np.array([[[1.0, 0, 0], [-1, 0, 0]]]),
     ...                  cutoff=5.0)
-    >>> RayCaster(m, num_threads=1, geomgroup=(0,)).cast(d, [batch])
+    >>> RayCaster([(m, d)], num_threads=1, geomgroup=(0,)).cast([batch])
     >>> batch.dist.round(6).tolist()
     [[1.9, -1.0]]
 """
@@ -67,10 +64,17 @@ class RayBatch:
 
 
 class RayCaster:
-    """Casts :class:`RayBatch` es of many worlds, one ``mj_multiRay`` per world and batch.
+    """Casts :class:`RayBatch` es in many worlds, one ``mj_multiRay`` per world and batch.
+
+    Each world has its own small *ray scene* (``MjModel`` + ``MjData``: the static geometry of
+    its map and mocap pedestrian bodies, see :func:`tentarl.sim.mjcf.build_ray_scene`).
+    ``mj_multiRay``'s cost grows with the number of geoms in the model, whatever the cut-off
+    (measured: 360 rays cost 78 us in a one-world model of 55 geoms, 2.3 ms in a 64-world model
+    of 3,457 geoms), so rays are not cast in the batched physics model. Worlds are spread over
+    a thread pool; every world owns its ``MjData``, so threads share nothing.
 
     Args:
-        model: the ``MjModel``.
+        scenes: ``[(model, data)]``, one per world (models may be shared, data may not).
         num_threads: threads to spread the worlds over (1 = the calling thread only).
         geomgroup: geom groups the rays can hit.
 
@@ -78,11 +82,11 @@ class RayCaster:
         >>> import mujoco
         >>> from tentarl.sensors.raycast import RayCaster
         >>> m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><geom size="1"/></worldbody></mujoco>')
-        >>> RayCaster(m, num_threads=2).num_threads
+        >>> RayCaster([(m, mujoco.MjData(m))], num_threads=2).num_threads
         2
     """
 
-    def __init__(self, model, *, num_threads: int = 2, geomgroup: Sequence[int] = (0, 1)) -> None:
+    def __init__(self, scenes, *, num_threads: int = 2, geomgroup: Sequence[int] = (0, 1)) -> None:
         import mujoco
 
         if not isinstance(num_threads, int) or num_threads < 1:
@@ -90,47 +94,75 @@ class RayCaster:
         bad = [g for g in geomgroup if not (0 <= int(g) < 6)]
         if bad:
             raise ValueError(f"geomgroup entries must lie in 0..5, got {bad}")
-        self.model = model
+        self.scenes = list(scenes)
+        if not self.scenes:
+            raise ValueError("scenes: at least one (model, data) pair is needed")
+        datas = [id(d) for _, d in self.scenes]
+        if len(set(datas)) != len(datas):
+            raise ValueError("scenes: every world needs its own MjData")
         self.num_threads = num_threads
         self.geomgroup = np.zeros(6, dtype=np.uint8)
         self.geomgroup[list(geomgroup)] = 1
-        self._scratch = [mujoco.MjData(model) for _ in range(num_threads - 1)]
+        self._nmocap = [m.nmocap for m, _ in self.scenes]
+        self._kin = mujoco.mj_kinematics
+        for m, d in self.scenes:
+            mujoco.mj_kinematics(m, d)  # static geom poses
         self._pool = ThreadPoolExecutor(max_workers=num_threads - 1) if num_threads > 1 else None
         self._ray = mujoco.mj_multiRay
 
-    def _run(self, data, batches: Sequence[RayBatch], worlds: range) -> None:
-        ray, m, group = self._ray, self.model, self.geomgroup
-        for b in batches:
-            nray = b.dist.shape[1]
-            for i in worlds:
-                ray(m, data, b.origins[i], b._flat[i], group, 1, -1, b.geomid[i], b.dist[i], None, nray, b.cutoff)
+    @property
+    def num_worlds(self) -> int:
+        """``N``."""
+        return len(self.scenes)
 
-    def _run_scratch(self, k: int, data, batches: Sequence[RayBatch], worlds: range) -> None:
-        scratch = self._scratch[k]
-        np.copyto(scratch.geom_xpos, data.geom_xpos)
-        np.copyto(scratch.geom_xmat, data.geom_xmat)
-        self._run(scratch, batches, worlds)
+    def _run(self, batches: Sequence[RayBatch], worlds: range) -> None:
+        ray, group = self._ray, self.geomgroup
+        for i in worlds:
+            m, d = self.scenes[i]
+            for b in batches:
+                ray(m, d, b.origins[i], b._flat[i], group, 1, -1, b.geomid[i], b.dist[i], None,
+                    b.dist.shape[1], b.cutoff)
 
-    def cast(self, data, batches: Sequence[RayBatch]) -> None:
-        """Casts every batch in every world against the geom poses of ``data`` (in place).
+    def move_mocap(self, mocap_pos: np.ndarray, mocap_quat: np.ndarray | None = None) -> None:
+        """Moves each scene's mocap bodies (pedestrians) and updates its geom poses.
 
-        ``data`` must hold current geom poses (after ``mj_kinematics`` or a step).
+        Runs in the calling thread before any ray is cast: ``mj_kinematics`` of a ray scene
+        takes about a microsecond, and running it here keeps the pool threads from handing the
+        GIL back and forth for it.
+
+        Args:
+            mocap_pos: ``[N, M, 3]`` positions (world ``i`` uses its first ``nmocap`` rows).
+            mocap_quat: ``[N, M, 4]`` orientations, or ``None`` to keep them.
+        """
+        kin = self._kin
+        for i, (m, d) in enumerate(self.scenes):
+            k = self._nmocap[i]
+            if k:
+                d.mocap_pos[:] = mocap_pos[i, :k]
+                if mocap_quat is not None:
+                    d.mocap_quat[:] = mocap_quat[i, :k]
+                kin(m, d)
+
+    def cast(self, batches: Sequence[RayBatch]) -> None:
+        """Casts every batch in every world (results land in the batches' buffers).
+
+        Args:
+            batches: ray batches (origins and directions in each scene's own frame).
         """
         if not batches:
             return
-        n = batches[0].origins.shape[0]
+        n = self.num_worlds
         if any(b.origins.shape[0] != n for b in batches):
-            raise ValueError("all ray batches must cover the same number of worlds")
+            raise ValueError(f"every ray batch must cover the {n} worlds of the caster")
         t = min(self.num_threads, n)
         if t <= 1 or self._pool is None:
-            self._run(data, batches, range(n))
+            self._run(batches, range(n))
             return
         bounds = np.linspace(0, n, t + 1).round().astype(int)
         futures = [
-            self._pool.submit(self._run_scratch, k - 1, data, batches, range(bounds[k], bounds[k + 1]))
-            for k in range(1, t)
+            self._pool.submit(self._run, batches, range(bounds[k], bounds[k + 1])) for k in range(1, t)
         ]
-        self._run(data, batches, range(bounds[0], bounds[1]))
+        self._run(batches, range(bounds[0], bounds[1]))
         for f in futures:
             f.result()
 

@@ -39,7 +39,7 @@ import numpy as np
 from tentarl.sim.maps import BoxObstacle, CylinderObstacle, MapSpec
 from tentarl.sim.robots import BASE_JOINTS, DRIVE_ACTUATORS, Robot, load_robot
 
-__all__ = ["WorldLayout", "build_world_model", "map_to_mjcf", "map_extent", "GEOM_GROUPS"]
+__all__ = ["WorldLayout", "build_world_model", "build_ray_scene", "map_to_mjcf", "map_extent", "GEOM_GROUPS"]
 
 #: geom groups of the generated models
 GEOM_GROUPS = {"static": 0, "pedestrian": 1, "floor": 2, "robot": 3}
@@ -166,6 +166,28 @@ def map_to_mjcf(map_spec: MapSpec, robot: str | Robot | None = "turtlebot3", *, 
         _add_robot(spec, load_robot(robot), prefix="robot_", offset=(0.0, 0.0))
     spec.compile()
     return spec.to_xml()
+
+
+def build_ray_scene(map_spec: MapSpec):
+    """The ray-casting scene of one map: its walls, obstacles and pedestrian mocap bodies.
+
+    No robot and no floor, in the map's own frame (``nmocap = map_spec.num_pedestrians``, the
+    pedestrians parked below the floor). The sensors cast here rather than in the batched physics
+    model, whose thousands of geoms would slow every ray (see
+    :class:`tentarl.sensors.raycast.RayCaster`).
+
+    Examples:
+        >>> from tentarl.sim.maps import load_map
+        >>> from tentarl.sim.mjcf import build_ray_scene
+        >>> scene = build_ray_scene(load_map("t2d"))
+        >>> scene.nmocap, scene.nbody
+        (6, 7)
+    """
+    spec = _new_spec(timestep=0.01)
+    spec.delete(spec.geom("floor"))
+    _add_obstacles(spec, map_spec, prefix="", offset=(0.0, 0.0))
+    _add_pedestrians(spec, map_spec, prefix="", offset=(0.0, 0.0))
+    return spec.compile()
 
 
 @dataclass(frozen=True)
