@@ -13,7 +13,7 @@ Examples:
     >>> import tentarl.envs
     >>> env = gym.make("tentarl/Navigation-v0", map="t0s")
     >>> obs, info = env.reset(seed=0)
-    >>> obs["lidar_ranges"].shape, env.action_space.n
+    >>> obs["lidar_ranges"].shape, int(env.action_space.n)
     ((360,), 105)
 """
 
