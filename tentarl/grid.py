@@ -174,6 +174,17 @@ class EgoGrid:
         cx, cy, cz = torch.meshgrid(*axes, indexing="ij")
         return torch.stack([cx, cy, cz], dim=-1).reshape(-1, 3).to(dtype=dtype, device=device)
 
+    def _flat_index(self, points: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """(flat index as float, inside mask) of points ``[..., 3]``; NaN and inf are outside."""
+        inv = 1.0 / self.resolution
+        offset = torch.tensor([-l * inv for l in self.lower], dtype=points.dtype, device=points.device)
+        ijk = torch.floor(points * inv + offset)
+        dims = torch.tensor(self.shape, dtype=points.dtype, device=points.device)
+        inside = ((ijk >= 0) & (ijk < dims)).all(dim=-1)  # comparisons with NaN are False
+        _, ny, nz = self.shape
+        strides = torch.tensor([ny * nz, nz, 1], dtype=points.dtype, device=points.device)
+        return ijk @ strides, inside
+
     def index_of(self, points: torch.Tensor) -> torch.Tensor:
         """Flat voxel index of each point ``[..., 3]``; ``-1`` where outside or non-finite.
 
@@ -186,15 +197,10 @@ class EgoGrid:
         """
         if points.shape[-1] != 3:
             raise ValueError(f"points must have a last dimension of 3, got shape {tuple(points.shape)}")
-        lower = torch.tensor(self.lower, dtype=points.dtype, device=points.device)
-        scaled = (points - lower) / self.resolution
-        finite = torch.isfinite(scaled).all(dim=-1)
-        ijk = torch.floor(torch.nan_to_num(scaled, nan=-1.0, posinf=-1.0, neginf=-1.0)).long()
-        dims = torch.tensor(self.shape, device=points.device)
-        inside = finite & (ijk >= 0).all(dim=-1) & (ijk < dims).all(dim=-1)
-        _, ny, nz = self.shape
-        flat = (ijk[..., 0] * ny + ijk[..., 1]) * nz + ijk[..., 2]
-        return torch.where(inside, flat, torch.full_like(flat, -1))
+        if not points.is_floating_point():
+            points = points.double()
+        flat, inside = self._flat_index(points.double() if self.num_voxels >= 2**24 else points)
+        return torch.where(inside, flat, -1.0).long()
 
     def voxelize(
         self,
@@ -239,19 +245,20 @@ class EgoGrid:
             raise ValueError(f"sigma_max must be a finite positive number, got {sigma_max!r}")
         if not points.is_floating_point():
             points = points.float()
-        idx = self.index_of(points)
-        keep = idx >= 0
+        if self.num_voxels >= 2**24 and points.dtype != torch.float64:
+            points = points.double()  # float32 holds integers exactly only up to 2**24
+        flat, keep = self._flat_index(points)
         if valid is not None:
             keep = keep & valid.to(torch.bool)
         if footprint is not None:
             (x0, x1), (y0, y1), (z0, z1) = _check_box("footprint", footprint)
-            x, y, z = points.unbind(-1)
-            inside = (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1) & (z >= z0) & (z <= z1)
-            keep = keep & ~inside
+            lo = torch.tensor([x0, y0, z0], dtype=points.dtype, device=points.device)
+            hi = torch.tensor([x1, y1, z1], dtype=points.dtype, device=points.device)
+            keep = keep & ~((points >= lo) & (points <= hi)).all(dim=-1)
         batch_shape = points.shape[:-2]
         num_points = points.shape[-2]
         V = self.num_voxels
-        flat_idx = idx.clamp(min=0).reshape(-1, num_points)
+        flat_idx = torch.where(keep, flat, 0.0).long().reshape(-1, num_points)
         out = torch.zeros(flat_idx.shape[0], V, dtype=points.dtype, device=points.device)
         out.scatter_add_(1, flat_idx, keep.reshape(-1, num_points).to(points.dtype))
         return out.clamp_(max=float(sigma_max)).reshape(*batch_shape, V)
