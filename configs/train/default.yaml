@@ -13,7 +13,7 @@ device: cpu             # where the networks and the update run (cpu / cuda)
 env_device: cpu         # where the environments run
 collector: auto         # single | multi | auto (multi when num_workers > 1)
 num_workers: 1          # collector processes (each steps num_envs / num_workers worlds)
-threads: null           # torch threads in the trainer (null: leave as is)
+threads: 1              # torch threads per process (1 is fastest on 2 shared cores; null: torch default)
 output_dir: null        # null: runs/<recipe>-<ppo set>-seed<seed>; an existing folder resumes
 log_interval: 1         # iterations between CSV / TensorBoard rows
 checkpoint_interval: 10 # iterations between checkpoints (and one at the end)
