@@ -107,7 +107,7 @@ class PedestrianSimulator:
         obstacle_sigma: float = 0.2,
         robot_factor: float = 5.1,
         contact_distance: float = 0.45,
-        contact_stiffness: float = 60.0,
+        contact_stiffness: float = 150.0,
     ) -> None:
         maps = list(maps)
         if not maps:
