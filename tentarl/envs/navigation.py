@@ -62,7 +62,6 @@ from tentarl.envs.config import EnvConfig, load_env_config
 from tentarl.primitives import MotionPrimitives
 from tentarl.sensors.depth import depth_directions, drop_floor, process_depth
 from tentarl.sensors.lidar import lidar_directions, process_lidar
-from tentarl.sensors.mount import transform_points
 from tentarl.sensors.raycast import RayBatch, RayCaster
 from tentarl.sim.maps import MapSpec
 from tentarl.sim.mjcf import GEOM_GROUPS, build_ray_scene, build_world_model
@@ -364,24 +363,27 @@ class NavigationEnv(EnvBase):
             q = torch.from_numpy(d.qpos[self.layout.qpos_joints])[:, self._mount_joint_cols]
             transforms = self._mounts.transforms(q)
         gen = self._generator
-        reading = process_lidar(torch.from_numpy(lidar.dist), self._lidar_dirs, self.lidar, generator=gen)
-        lidar_r = transform_points(reading.points, transforms[self.lidar.site])
-        lidar_r = torch.where(reading.valid[..., None], lidar_r, 0.0)
+        reading = process_lidar(
+            torch.from_numpy(lidar.dist), self._lidar_dirs, self.lidar, generator=gen,
+            transform=transforms[self.lidar.site],
+        )
         gid = torch.from_numpy(lidar.geomid)
         static_hit = (gid >= 0) & (gid < self._num_static[:, None])
         closest_obs = torch.where(static_hit, reading.true_ranges, math.inf).amin(dim=-1)
         out = {
             "lidar_ranges": reading.ranges,
-            "lidar_points": lidar_r,
+            "lidar_points": reading.points,
             "lidar_valid": reading.valid,
             "closest_any": reading.true_ranges.amin(dim=-1),
             "closest_obstacle": closest_obs,
         }
         dcount = self.depth_camera.num_rays if self.depth_camera is not None else 0
         if self._use_depth:
-            dr = process_depth(torch.from_numpy(depth.dist), self._depth_dirs, self.depth_camera, generator=gen)
-            pts = transform_points(dr.points, transforms[self.depth_camera.site])
-            pts, valid = drop_floor(pts, dr.valid, floor_z=self.depth_camera.floor_z)
+            dr = process_depth(
+                torch.from_numpy(depth.dist), self._depth_dirs, self.depth_camera, generator=gen,
+                transform=transforms[self.depth_camera.site],
+            )
+            pts, valid = drop_floor(dr.points, dr.valid, floor_z=self.depth_camera.floor_z)
             out["depth_points"], out["depth_valid"] = pts, valid
         else:
             out["depth_points"] = torch.zeros(n, dcount, 3, dtype=torch.float64)

@@ -140,7 +140,8 @@ class DepthReading:
         valid: ``[N, D]`` bool: a hit with depth in ``[range_min, range_max]`` (the floor test
             needs the robot-frame points and is applied by the caller, see
             :func:`drop_floor`).
-        points: hit points ``[N, D, 3]`` in the camera frame (zeros where not valid).
+        points: hit points ``[N, D, 3]`` in the camera frame, or the frame of the ``transform``
+            given to :func:`process_depth` (zeros where not valid).
     """
 
     depth: torch.Tensor
@@ -154,14 +155,17 @@ def process_depth(
     config: DepthCameraConfig,
     *,
     generator: torch.Generator | None = None,
+    transform: torch.Tensor | None = None,
 ) -> DepthReading:
-    """Turns ray hit distances into depth readings and camera-frame points.
+    """Turns ray hit distances into depth readings and points.
 
     Args:
         dist: slant distances ``[N, D]`` from ``mj_multiRay`` (``-1`` = no hit).
         directions: ray directions ``[D, 3]`` in the camera frame.
         config: the camera settings.
         generator: source of the depth noise (``[N, D]`` normals, only when ``noise_std > 0``).
+        transform: camera -> target frame ``[4, 4]`` or ``[N, 4, 4]`` (e.g. -> R); ``None``:
+            points in the camera frame. The floor test (:func:`drop_floor`) is the caller's.
 
     Returns:
         A :class:`DepthReading` (float64 tensors).
@@ -174,16 +178,22 @@ def process_depth(
         >>> r.depth.tolist(), r.points.tolist()
         ([[2.0]], [[[2.0, 0.0, 0.0]]])
     """
+    from tentarl.sensors.lidar import _frame_rays
+
     dist = dist.to(torch.float64)
-    dirs = directions.to(torch.float64)
+    cos = directions.to(torch.float64)[:, 0]
     hit = dist >= 0
-    depth = torch.where(hit, dist * dirs[:, 0], torch.full_like(dist, math.inf))
+    slant = dist.masked_fill(~hit, math.inf)
     if config.noise_std > 0:
         noise = torch.randn(dist.shape, generator=generator, dtype=torch.float64)
-        depth = torch.where(hit, depth + config.noise_std * noise, depth)
+        slant = slant + (config.noise_std / cos) * noise  # depth noise along the optical axis
+    depth = slant * cos
     valid = hit & (depth >= config.range_min) & (depth <= config.range_max)
-    # a pixel's point scales its ray so that its x (the depth) matches the reading
-    points = torch.where(valid[..., None], (depth / dirs[:, 0])[..., None] * dirs, 0.0)
+    dirs, trans = _frame_rays(directions, transform)
+    points = slant.masked_fill(~valid, 0.0)[..., None] * dirs
+    if trans is not None:
+        points = points + trans
+    points.masked_fill_(~valid[..., None], 0.0)
     return DepthReading(depth=depth, valid=valid, points=points)
 
 
@@ -199,6 +209,6 @@ def drop_floor(points_r: torch.Tensor, valid: torch.Tensor, *, floor_z: float) -
         [[False, True]]
     """
     valid = valid & (points_r[..., 2] > floor_z)
-    return torch.where(valid[..., None], points_r, 0.0), valid
+    return points_r.masked_fill(~valid[..., None], 0.0), valid
 
 

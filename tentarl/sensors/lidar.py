@@ -116,7 +116,8 @@ class LidarReading:
     Attributes:
         ranges: measured ranges ``[N, B]`` (m): ``+inf`` no return, ``nan`` dropped / too close.
         valid: ``[N, B]`` bool, True where ``ranges`` is a finite reading.
-        points: hit points ``[N, B, 3]`` in the sensor frame (zeros where not valid).
+        points: hit points ``[N, B, 3]`` in the sensor frame, or the frame of the ``transform``
+            given to :func:`process_lidar` (zeros where not valid).
         true_ranges: noise-free distance to the first surface ``[N, B]`` (``+inf`` for a miss
             within the cut-off), including hits closer than ``range_min``; used for the
             failure test and the closest-obstacle metric.
@@ -128,12 +129,23 @@ class LidarReading:
     true_ranges: torch.Tensor
 
 
+def _frame_rays(directions: torch.Tensor, transform: torch.Tensor | None) -> tuple[torch.Tensor, torch.Tensor | None]:
+    """Ray directions rotated into the target frame, and its translation (``None``: none)."""
+    dirs = directions.to(torch.float64)
+    if transform is None:
+        return dirs, None
+    t = transform.to(torch.float64)
+    rot = t[..., :3, :3]
+    return dirs @ rot.transpose(-1, -2), t[..., None, :3, 3]
+
+
 def process_lidar(
     dist: torch.Tensor,
     directions: torch.Tensor,
     config: LidarConfig,
     *,
     generator: torch.Generator | None = None,
+    transform: torch.Tensor | None = None,
 ) -> LidarReading:
     """Turns ray hit distances into LiDAR readings (noise, drops, range limits).
 
@@ -143,6 +155,8 @@ def process_lidar(
         config: the LiDAR settings.
         generator: source of the noise and drops (draws ``[N, B]`` normals then, when
             ``drop_prob > 0``, ``[N, B]`` uniforms, in that order).
+        transform: sensor -> target frame ``[4, 4]`` or ``[N, 4, 4]``; the points are returned
+            in the target frame (e.g. R). ``None``: the sensor frame.
 
     Returns:
         A :class:`LidarReading` (float64 tensors).
@@ -154,20 +168,28 @@ def process_lidar(
         >>> r = process_lidar(torch.tensor([[1.0, -1.0, 5.0, 0.05]]), lidar_directions(cfg), cfg)
         >>> r.ranges.tolist(), r.valid.tolist()
         ([[1.0, inf, inf, nan]], [[True, False, False, False]])
+        >>> T = torch.eye(4, dtype=torch.float64); T[2, 3] = 0.2  # sensor 0.2 m above the target
+        >>> process_lidar(torch.tensor([[1.0, -1, -1, -1]]), lidar_directions(cfg), cfg,
+        ...               transform=T).points[0, 0].tolist()
+        [1.0, 0.0, 0.2]
     """
     dist = dist.to(torch.float64)
     hit = (dist >= 0) & (dist <= config.range_max)
-    inf = torch.full_like(dist, math.inf)
-    true_ranges = torch.where(hit, dist, inf)
-    ranges = true_ranges
+    true_ranges = dist.masked_fill(~hit, math.inf)
     if config.noise_std > 0:
         noise = torch.randn(dist.shape, generator=generator, dtype=torch.float64)
-        ranges = torch.where(hit, dist + config.noise_std * noise, inf)
-    ranges = torch.where(hit & (dist < config.range_min), torch.full_like(dist, math.nan), ranges)
-    ranges = torch.where(ranges > config.range_max, inf, ranges)
+        ranges = true_ranges + config.noise_std * noise  # inf stays inf
+        ranges.masked_fill_(ranges > config.range_max, math.inf)
+    else:
+        ranges = true_ranges.clone()
+    ranges.masked_fill_(hit & (dist < config.range_min), math.nan)
     if config.drop_prob > 0:
         drop = torch.rand(dist.shape, generator=generator, dtype=torch.float64) < config.drop_prob
-        ranges = torch.where(drop, torch.full_like(dist, math.nan), ranges)
+        ranges.masked_fill_(drop, math.nan)
     valid = torch.isfinite(ranges)
-    points = torch.where(valid[..., None], ranges[..., None] * directions.to(torch.float64), 0.0)
+    dirs, trans = _frame_rays(directions, transform)
+    points = ranges.masked_fill(~valid, 0.0)[..., None] * dirs
+    if trans is not None:
+        points = points + trans
+    points.masked_fill_(~valid[..., None], 0.0)
     return LidarReading(ranges=ranges, valid=valid, points=points, true_ranges=true_ranges)
