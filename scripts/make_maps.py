@@ -478,7 +478,8 @@ B_V = ((-10.94, 24.83), (-6.50, 5.49))
 B_C = ((-5.04, 4.87), (-1.98, 3.96))
 B_D = ((-5.04, 4.87), (-4.98, 3.96))
 B_E = ((-5.95, 8.01), (-4.00, 3.96))
-AVOID_NOTE = "Pedestrians avoid walls here (the authors' walked through them: pedestrians_avoid_walls=false)."
+AVOID_NOTE = ("Pedestrians avoid walls here; the authors' pedestrians walked through them "
+              "(pedestrians_avoid_walls=false reproduces that).")
 
 
 def build() -> list[MapSpec]:
