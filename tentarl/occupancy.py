@@ -62,6 +62,11 @@ SupportWeight = float | Callable[[torch.Tensor], torch.Tensor] | None
 _CHUNK_ELEMENTS = 4_000_000  # K-chunk size of the offline classification (memory bound)
 
 
+def _candidates(centers: torch.Tensor, lo: torch.Tensor, hi: torch.Tensor) -> torch.Tensor:
+    """Indices of the voxel centres inside the box [lo, hi] (a chunk's reach), as int64."""
+    return torch.nonzero(((centers >= lo) & (centers <= hi)).all(-1)).squeeze(1)
+
+
 @dataclass(frozen=True)
 class _SparseIndex:
     """Voxel-sorted (CSR) view of the entries plus per-trajectory weight tables."""
@@ -297,7 +302,7 @@ def classify_voxels(
     V = centers.shape[0]
     dtype = samples.dtype if samples.is_floating_point() else torch.float32
     s64, c64 = samples.double().cpu(), centers.double().cpu()
-    chunk = max(1, _CHUNK_ELEMENTS // (T * V))
+    chunk = max(1, min(8, _CHUNK_ELEMENTS // (T * V)))
     parts: list[tuple[torch.Tensor, ...]] = []
     if mode == "radius":
         if tau_priority is None or tau_support is None:
@@ -307,21 +312,29 @@ def classify_voxels(
         if tau_p >= tau_s:
             raise ValueError(f"tau_priority ({tau_p}) must be smaller than tau_support ({tau_s})")
         for k0 in range(0, K, chunk):
-            dist = torch.cdist(s64[k0 : k0 + chunk], c64.expand(min(chunk, K - k0), V, 3))  # [k, T, V]
+            sk = s64[k0 : k0 + chunk]
+            cand = _candidates(c64, sk.reshape(-1, 3).amin(0) - tau_s, sk.reshape(-1, 3).amax(0) + tau_s)
+            dist = torch.cdist(sk, c64[cand].expand(sk.shape[0], -1, 3))  # [k, T, V']
             d, m = dist.min(dim=1)  # first minimum: ties -> smallest sample index
             j, v = torch.nonzero(d < tau_s, as_tuple=True)
             dd = d[j, v]
             prio = dd < tau_p
             w = torch.where(prio, torch.full_like(dd, pw), _support_weights(dd, tau_p, tau_s, support_weight))
-            parts.append((j + k0, v, m[j, v], prio, w))
+            parts.append((j + k0, cand[v], m[j, v], prio, w))
     elif mode == "box":
         (px, py, pz) = _box_offsets("priority_box", priority_box)
         (sx, sy, sz) = _box_offsets("support_box", support_box)
         if not (sx[0] <= px[0] and px[1] <= sx[1] and sy[0] <= py[0] and py[1] <= sy[1] and sz[0] <= pz[0] and pz[1] <= sz[1]):
             raise ValueError(f"support_box {support_box!r} must contain priority_box {priority_box!r}")
         for k0 in range(0, K, chunk):
-            rel = c64[None, None] - s64[k0 : k0 + chunk, :, None]  # [k, T, V, 3]
-            rel[..., 2] = c64[:, 2]  # z is an absolute height band
+            sk = s64[k0 : k0 + chunk]
+            lo = sk.reshape(-1, 3).amin(0) + torch.tensor([sx[0], sy[0], 0.0], dtype=torch.float64)
+            hi = sk.reshape(-1, 3).amax(0) + torch.tensor([sx[1], sy[1], 0.0], dtype=torch.float64)
+            lo[2], hi[2] = sz[0], sz[1]
+            cand = _candidates(c64, lo, hi)
+            cc = c64[cand]
+            rel = cc[None, None] - sk[:, :, None]  # [k, T, V', 3]
+            rel[..., 2] = cc[:, 2]  # z is an absolute height band
             lo_p = torch.tensor([px[0], py[0], pz[0]], dtype=torch.float64)
             hi_p = torch.tensor([px[1], py[1], pz[1]], dtype=torch.float64)
             lo_s = torch.tensor([sx[0], sy[0], sz[0]], dtype=torch.float64)
@@ -340,7 +353,7 @@ def classify_voxels(
             else:
                 sw = _support_weights(s, 0.0, 1.0, support_weight)
             w = torch.where(prio, torch.full_like(s, pw), sw)
-            parts.append((j + k0, v, m, prio, w))
+            parts.append((j + k0, cand[v], m, prio, w))
     else:
         raise ValueError(f'mode must be "radius" or "box", got {mode!r}')
     j, v, m, prio, w = (torch.cat(p) for p in zip(*parts))
