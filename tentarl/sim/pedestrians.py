@@ -72,6 +72,9 @@ class PedestrianSimulator:
         robot_factor: Weight of the robot's social force when ``react_to_robot``.
         contact_distance: Centre distance below which the body-contact repulsion acts (m).
         contact_stiffness: Body-contact acceleration per metre of overlap (pedsim time, 1/s^2).
+        field_resolution: Grid step (m) of the tabulated obstacle field, interpolated bilinearly
+            (built once per distinct map; the cost of a step then does not grow with the number of
+            obstacles). ``None``: the exact closest-point field over all obstacles at every step.
 
     Attributes:
         positions: ``[N, P, 2]`` world-frame positions (inactive rows are zero).
@@ -108,6 +111,7 @@ class PedestrianSimulator:
         robot_factor: float = 5.1,
         contact_distance: float = 0.45,
         contact_stiffness: float = 150.0,
+        field_resolution: float | None = 0.05,
     ) -> None:
         maps = list(maps)
         if not maps:
@@ -129,6 +133,9 @@ class PedestrianSimulator:
         self.obstacle_factor, self.obstacle_sigma = float(obstacle_factor), float(obstacle_sigma)
         self.robot_factor = float(robot_factor)
         self.contact_distance, self.contact_stiffness = float(contact_distance), float(contact_stiffness)
+        if field_resolution is not None and not (field_resolution > 0 and math.isfinite(field_resolution)):
+            raise ValueError(f"field_resolution: expected a positive number or None, got {field_resolution!r}")
+        self.field_resolution = field_resolution
         self.radius = float(maps[0].pedestrian_size[0]) / 2
         self.num_pedestrians = p = max(1, max(m.num_pedestrians for m in maps))
         self.max_pedestrians = max(m.num_pedestrians for m in maps)
@@ -208,6 +215,9 @@ class PedestrianSimulator:
         self._zero = torch.zeros((), **kw)
         self._obs_gain = (self.obstacle_factor * avoid)[:, None]  # [N, 1]; 0 where walls are ignored
         self._has_obstacles = bool(avoid.any())
+        self._grid = None
+        if self._has_obstacles and field_resolution is not None:
+            self._build_grid(maps, float(field_resolution))
 
         eye = torch.eye(p, dtype=dtype, device=self.device)
         self._self_off = eye * _FAR  # self-pairs pushed far away: no force, no NaN
@@ -225,25 +235,96 @@ class PedestrianSimulator:
     # ------------------------------------------------------------------ helpers
     # Vectors are kept as separate x and y tensors: elementwise ops on [N, P, P] or [N, P, O] are a
     # few microseconds each, far cheaper than norms over a trailing dimension of 2 or complex abs.
-    def _obstacle_field(self, x: torch.Tensor, y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """Signed distance ``[N, M]`` to the nearest obstacle and its outward unit normal (x, y)."""
-        dx = x[:, :, None] - self._ocx  # [N, M, O]
-        dy = y[:, :, None] - self._ocy
-        lx = self._ocos * dx + self._osin * dy
-        ly = self._ocos * dy - self._osin * dx
-        ex = lx - torch.maximum(torch.minimum(lx, self._ohx), self._nhx)  # local offset from the box
-        ey = ly - torch.maximum(torch.minimum(ly, self._ohy), self._nhy)
+    def _build_grid(self, maps: list[MapSpec], res: float) -> None:
+        """Tabulate the exact field (signed distance, normal) of each distinct map on a grid of
+        ``res`` over its bounds plus 0.5 m; :meth:`_grid_field` interpolates it bilinearly, at a cost
+        independent of the number of obstacles."""
+        kw = {"dtype": self.dtype, "device": self.device}
+        first: dict[MapSpec, int] = {}
+        for i, m in enumerate(maps):
+            first.setdefault(m, i)
+        tables, base = [], {}
+        meta = torch.zeros(len(maps), 5, **kw)  # x0, y0, W, H, offset
+        offset = 0
+        for m, i in first.items():
+            (xlo, xhi), (ylo, yhi) = m.bounds
+            x0, y0 = xlo - 0.5, ylo - 0.5
+            w = int(math.ceil((xhi - xlo + 1.0) / res)) + 1
+            h = int(math.ceil((yhi - ylo + 1.0) / res)) + 1
+            # the nearest obstacle only matters within reach of the force: each obstacle is
+            # evaluated on the cells within its footprint plus `reach` and merged by a running min
+            reach = self.agent_radius + 12.0 * self.obstacle_sigma
+            table = torch.empty(h, w, 3, **kw)
+            table[..., 0] = reach
+            table[..., 1:] = 0.0
+            obs_all = self._obs_params()
+            for k, o in enumerate(m.walls + m.obstacles):
+                (bx0, bx1), (by0, by1) = o.footprint_bounds()
+                i0 = max(int(math.floor((bx0 - reach - x0) / res)), 0)
+                i1 = min(int(math.ceil((bx1 + reach - x0) / res)) + 1, w)
+                j0 = max(int(math.floor((by0 - reach - y0) / res)), 0)
+                j1 = min(int(math.ceil((by1 + reach - y0) / res)) + 1, h)
+                if i0 >= i1 or j0 >= j1:
+                    continue
+                gx = x0 + res * torch.arange(i0, i1, **kw)
+                gy = y0 + res * torch.arange(j0, j1, **kw)
+                yy, xx = torch.meshgrid(gy, gx, indexing="ij")
+                obs = tuple(t[i : i + 1, :, k : k + 1] for t in obs_all)
+                sd, nx, ny = self._obstacle_field(xx.reshape(1, -1), yy.reshape(1, -1), obs)
+                new = torch.stack([sd[0], nx[0], ny[0]], dim=-1).reshape(j1 - j0, i1 - i0, 3)
+                cur = table[j0:j1, i0:i1]
+                table[j0:j1, i0:i1] = torch.where((new[..., 0] < cur[..., 0])[..., None], new, cur)
+            tables.append(table.reshape(-1, 3))
+            base[m] = (x0, y0, w, h, offset)
+            offset += w * h
+        for i, m in enumerate(maps):
+            meta[i] = torch.tensor(base[m], **kw)
+        self._grid = torch.cat(tables)  # [L, 3]
+        self._g_x0, self._g_y0 = meta[:, 0:1], meta[:, 1:2]
+        self._g_w = meta[:, 2:3].long()
+        self._g_wmax, self._g_hmax = meta[:, 2:3] - 1.0001, meta[:, 3:4] - 1.0001
+        self._g_off = meta[:, 4:5].long()
+        self._g_inv = 1.0 / res
+
+    def _grid_field(self, x: torch.Tensor, y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Bilinear lookup of the tabulated field at ``[N, M]`` points."""
+        fx = torch.minimum(((x - self._g_x0) * self._g_inv).clamp(min=0.0), self._g_wmax)
+        fy = torch.minimum(((y - self._g_y0) * self._g_inv).clamp(min=0.0), self._g_hmax)
+        ix, iy = fx.floor(), fy.floor()
+        tx, ty = (fx - ix)[..., None], (fy - iy)[..., None]
+        i00 = self._g_off + iy.long() * self._g_w + ix.long()
+        i10 = i00 + self._g_w
+        g = self._grid
+        lo = torch.lerp(g[i00], g[i00 + 1], tx)
+        hi = torch.lerp(g[i10], g[i10 + 1], tx)
+        v = torch.lerp(lo, hi, ty)
+        return v[..., 0], v[..., 1], v[..., 2]
+
+    def _obs_params(self) -> tuple[torch.Tensor, ...]:
+        return (self._ocx, self._ocy, self._ocos, self._osin, self._ohx, self._ohy, self._nhx, self._nhy, self._orad)
+
+    def _obstacle_field(
+        self, x: torch.Tensor, y: torch.Tensor, obs: tuple[torch.Tensor, ...] | None = None
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Exact signed distance ``[N, M]`` to the nearest obstacle and its outward unit normal."""
+        ocx, ocy, ocos, osin, ohx, ohy, nhx, nhy, orad = obs if obs is not None else self._obs_params()
+        dx = x[:, :, None] - ocx  # [N, M, O]
+        dy = y[:, :, None] - ocy
+        lx = ocos * dx + osin * dy
+        ly = ocos * dy - osin * dx
+        ex = lx - torch.maximum(torch.minimum(lx, ohx), nhx)  # local offset from the box
+        ey = ly - torch.maximum(torch.minimum(ly, ohy), nhy)
         dist = torch.sqrt(torch.addcmul(ex * ex, ey, ey))
         # inside a box: distance to the nearest face (negative), so the force pushes outwards
-        qx, qy = lx.abs() - self._ohx, ly.abs() - self._ohy
+        qx, qy = lx.abs() - ohx, ly.abs() - ohy
         inside = torch.minimum(torch.maximum(qx, qy), self._zero)
-        sd = dist + inside - self._orad
+        sd = dist + inside - orad
         sd_min, k = sd.min(dim=-1, keepdim=True)
         gx = ex.gather(2, k)
         gy = ey.gather(2, k)
         gd = dist.gather(2, k)
-        c = self._ocos.expand_as(sd).gather(2, k)
-        s = self._osin.expand_as(sd).gather(2, k)
+        c = ocos.expand_as(sd).gather(2, k)
+        s = osin.expand_as(sd).gather(2, k)
         # inside a box the closest-point offset vanishes: no normal, the agent walks out unpushed
         inv = torch.where(gd > 1e-9, 1.0 / gd.clamp(min=1e-9), self._zero)
         nlx, nly = gx * inv, gy * inv
@@ -252,8 +333,9 @@ class PedestrianSimulator:
         return sd_min.squeeze(-1), nx.squeeze(-1), ny.squeeze(-1)
 
     @staticmethod
-    def _social(zx, zy, wx, wy):
-        """pedsim's social force on i from j; ``z = p_j - p_i``, ``w = v_i - v_j`` (pedsim clock)."""
+    def _social(zx, zy, wx, wy, factor: float = 1.0):
+        """pedsim's social force on i from j times ``factor``; ``z = p_j - p_i``, ``w = v_i - v_j``
+        (pedsim clock). Returns ``(dist, ux, uy, fx, fy)`` with ``u`` the unit vector i -> j."""
         dist = torch.sqrt(torch.addcmul(zx * zx, zy, zy))
         inv = 1.0 / dist
         ux, uy = zx * inv, zy * inv  # diffDirection
@@ -262,13 +344,14 @@ class PedestrianSimulator:
         iinv = 1.0 / ilen
         ix, iy = ix * iinv, iy * iinv  # interactionDirection
         theta = torch.atan2(torch.addcmul(ix * uy, iy, ux, value=-1.0), torch.addcmul(ix * ux, iy, uy))
-        b = 0.35 * ilen  # gamma
-        e = dist * iinv * (-1.0 / 0.35)  # -dist / b
-        bt2 = (b * theta) ** 2
-        f_vel = torch.exp(e - 9.0 * bt2)  # n' = 3 (sign: away from j, applied below)
-        f_ang = torch.sign(theta) * torch.exp(e - 4.0 * bt2)  # n = 2
+        bt2 = (ilen * theta).square_().mul_(0.35 * 0.35)  # (B theta)^2 with B = gamma |interaction|
+        e = dist * iinv * (-1.0 / 0.35) + (math.log(factor) if factor > 0 else -math.inf)  # -dist / B + log w
+        f_vel = torch.add(e, bt2, alpha=-9.0).exp_()  # n' = 3
+        f_ang = torch.add(e, bt2, alpha=-4.0).exp_().mul_(torch.sign(theta))  # n = 2
         # force = -f_vel * idir - f_ang * leftNormal(idir), leftNormal(x, y) = (-y, x)
-        return dist, ux, uy, -f_vel * ix + f_ang * iy, -f_vel * iy - f_ang * ix
+        fx = torch.addcmul(f_ang * iy, f_vel, ix, value=-1.0)
+        fy = torch.addcmul(f_ang * ix, f_vel, iy, value=1.0).neg_()
+        return dist, ux, uy, fx, fy
 
     def _draw_goals(self) -> tuple[torch.Tensor, torch.Tensor]:
         """Uniform free points of each world's bounds, ``[N, P]`` (best of 8 candidates each)."""
@@ -390,24 +473,25 @@ class PedestrianSimulator:
             zy = sy[:, None, :] - sy[:, :, None]
             wx = vx[:, :, None] - vx[:, None, :]
             wy = vy[:, :, None] - vy[:, None, :]
-            dist, ux, uy, fx, fy = self._social(zx, zy, wx, wy)
-            fx = self.social_factor * fx
-            fy = self.social_factor * fy
+            dist, ux, uy, fx, fy = self._social(zx, zy, wx, wy, self.social_factor)
             if self.contact_stiffness > 0:
-                push = (self.contact_distance - dist).clamp(min=0.0) * self.contact_stiffness
-                fx = fx - push * ux
-                fy = fy - push * uy
+                push = (self.contact_distance - dist).clamp_(min=0.0)
+                fx = torch.addcmul(fx, push, ux, value=-self.contact_stiffness)
+                fy = torch.addcmul(fy, push, uy, value=-self.contact_stiffness)
             ax = ax + fx.sum(dim=2)
             ay = ay + fy.sum(dim=2)
             if self._has_obstacles:
-                sd, nx, ny = self._obstacle_field(px, py)
+                if self._grid is not None:
+                    sd, nx, ny = self._grid_field(px, py)
+                else:
+                    sd, nx, ny = self._obstacle_field(px, py)
                 mag = torch.exp((self.agent_radius - sd) / self.obstacle_sigma).clamp(max=1e3) * self._obs_gain
                 ax = ax + mag * nx
                 ay = ay + mag * ny
             if rx is not None:
-                _, _, _, rfx, rfy = self._social(rx - px, ry - py, vx - rvx, vy - rvy)
-                ax = ax + self.robot_factor * rfx
-                ay = ay + self.robot_factor * rfy
+                _, _, _, rfx, rfy = self._social(rx - px, ry - py, vx - rvx, vy - rvy, self.robot_factor)
+                ax = ax + rfx
+                ay = ay + rfy
             vx = vx + ax * hp
             vy = vy + ay * hp
             scale = (v0p / torch.sqrt(vx * vx + vy * vy).clamp(min=1e-12)).clamp(max=1.0) * am
