@@ -1,0 +1,103 @@
+"""Training curves from a run's ``log.csv``: success / collision / timeout rates, episode return,
+frames/s, against frames and wall-clock minutes (PNG via matplotlib).
+
+    python -m tentarl.training.plots RUN_DIR [RUN_DIR ...] --out curves.png
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import os
+from collections.abc import Sequence
+
+__all__ = ["read_log", "plot_runs"]
+
+
+def read_log(run_dir: str | os.PathLike) -> dict[str, list]:
+    """Columns of ``<run_dir>/log.csv`` (numbers as floats, other cells as strings).
+
+    Examples:
+        >>> import tempfile, pathlib
+        >>> from tentarl.training.plots import read_log
+        >>> d = tempfile.mkdtemp(); _ = pathlib.Path(d, "log.csv").write_text("frames,map\\n10,t0s\\n")
+        >>> read_log(d)
+        {'frames': [10.0], 'map': ['t0s']}
+    """
+    path = os.path.join(os.fspath(run_dir), "log.csv")
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    cols: dict[str, list] = {k: [] for k in (rows[0] if rows else [])}
+    for r in rows:
+        for k in cols:
+            v = r.get(k, "")
+            try:
+                cols[k].append(float(v))
+            except ValueError:
+                cols[k].append(v)
+    return cols
+
+
+def _smooth(values: list[float], k: int) -> list[float]:
+    out, acc = [], []
+    for v in values:
+        if isinstance(v, float) and math.isfinite(v):
+            acc.append(v)
+        acc = acc[-k:]
+        out.append(sum(acc) / len(acc) if acc else float("nan"))
+    return out
+
+
+def plot_runs(run_dirs: Sequence[str], out: str, *, labels: Sequence[str] | None = None,
+              target_success: float | None = 0.9, smooth: int = 5) -> str:
+    """Writes a 2 x 2 figure (success, return, collision/timeout, frames/s) for the runs."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = list(labels) if labels else [os.path.basename(os.path.normpath(d)) for d in run_dirs]
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7))
+    for d, lab in zip(run_dirs, labels):
+        c = read_log(d)
+        minutes = [t / 60 for t in c["time"]]
+        axes[0, 0].plot(minutes, c["success_rate_window"], label=lab)
+        axes[0, 1].plot(minutes, _smooth(c["episode_return"], smooth), label=lab)
+        axes[1, 0].plot(minutes, _smooth(c["collision_rate"], smooth), label=f"{lab} collision")
+        axes[1, 0].plot(minutes, _smooth(c["timeout_rate"], smooth), "--", label=f"{lab} timeout")
+        axes[1, 1].plot(minutes, _smooth(c["fps"], smooth), label=lab)
+        stages = c.get("stage", [])
+        for i in range(1, len(stages)):
+            if stages[i] != stages[i - 1]:
+                for ax in axes.flat:
+                    ax.axvline(minutes[i], color="grey", lw=0.6, ls=":")
+                axes[0, 0].text(minutes[i], 0.02, str(c["map"][i]), fontsize=7, rotation=90)
+    if target_success is not None:
+        axes[0, 0].axhline(target_success, color="k", lw=0.8, ls="--")
+    axes[0, 0].set(title="success rate (last 100 episodes of the stage)", ylim=(0, 1.02))
+    axes[0, 1].set(title="episode return")
+    axes[1, 0].set(title="collision / timeout rate", ylim=(0, 1.02))
+    axes[1, 1].set(title="frames/s incl. updates")
+    for ax in axes.flat:
+        ax.set_xlabel("wall-clock minutes")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("runs", nargs="+")
+    p.add_argument("--out", required=True)
+    p.add_argument("--labels", nargs="*")
+    a = p.parse_args(argv)
+    print(plot_runs(a.runs, a.out, labels=a.labels))
+
+
+if __name__ == "__main__":
+    main()
