@@ -210,3 +210,26 @@ def test_float32_and_bad_input():
         sim.step(0.0)
     with pytest.raises(ValueError, match="maps"):
         PedestrianSimulator([])
+
+
+def test_tabulated_field_matches_the_exact_field():
+    """The 5 cm grid (bilinear) reproduces the closest-point signed distance within 3 cm."""
+    spec = load_map("t2d")
+    sim = PedestrianSimulator([spec])
+    (xlo, xhi), (ylo, yhi) = spec.bounds
+    g = torch.Generator().manual_seed(0)
+    x = xlo + torch.rand(1, 3000, generator=g, dtype=torch.float64) * (xhi - xlo)
+    y = ylo + torch.rand(1, 3000, generator=g, dtype=torch.float64) * (yhi - ylo)
+    exact, nx, ny = sim._obstacle_field(x, y)
+    grid, gx, gy = sim._grid_field(x, y)
+    near = exact < 2.0
+    assert (exact - grid).abs()[near].max() < 0.03
+    # away from the medial axis (where the nearest obstacle switches) the normals agree too
+    free = near & (exact > 0.1)
+    agree = ((nx - gx) ** 2 + (ny - gy) ** 2).sqrt() < 0.2
+    assert agree[free].float().mean() > 0.95
+    exact_sim = PedestrianSimulator([spec], field_resolution=None)
+    for s in (sim, exact_sim):
+        s.reset(torch.tensor([True]), generator=torch.Generator().manual_seed(1))
+        _run(s, 100)
+    assert (sim.positions - exact_sim.positions).norm(dim=-1).max() < 0.5
