@@ -48,6 +48,20 @@ def test_mixed_maps_full_sensing():
     assert not td["pedestrians_active"][0].any() and td["pedestrians_active"][1].sum() == 6
 
 
+def test_every_world_senses_its_own_map():
+    env = make_env(map="t0s", num_envs=5, seed=2)
+    td = env.reset()
+    # the 6 x 4 m room is closed: most beams of every world return (corners can be > 3.5 m)
+    assert (td["sensors", "lidar_valid"].sum(-1) > 250).all()
+    assert torch.isfinite(td["metrics", "closest_obstacle"]).all()
+    assert (td["sensors", "depth_valid"].sum(-1) > 50).all()
+    # the robot body sits at its pose in its own world (map frame + the world's offset)
+    base = [env.mj_model.body(f"w{i}_base").id for i in range(5)]
+    xpos = env.mj_data.xpos[base][:, :2]
+    expected = td["robot_pose"][:, :2].double().numpy() + env.layout.offsets
+    assert np.allclose(xpos, expected, atol=1e-5)
+
+
 def test_output_keys_shapes_dtypes():
     env = make_env(map="t2d", num_envs=3, seed=0)
     td = env.reset()

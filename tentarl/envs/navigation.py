@@ -286,8 +286,9 @@ class NavigationEnv(EnvBase):
         d = self.mj_data
         q = torch.from_numpy(d.qpos)
         v = torch.from_numpy(d.qvel)
-        x = q[self._qx] - self._offsets[:, 0]
-        y = q[self._qy] - self._offsets[:, 1]
+        # the slides are relative to the world's frame at its offset: qpos is in map coordinates
+        x = q[self._qx]
+        y = q[self._qy]
         yaw = torch.remainder(q[self._qyaw] + math.pi, 2 * math.pi) - math.pi
         vx, vy, w = v[self._dx], v[self._dy], v[self._dyaw]
         c, s = torch.cos(yaw), torch.sin(yaw)
@@ -462,10 +463,9 @@ class NavigationEnv(EnvBase):
                 starts[sel] = s
                 self._goal[sel] = g
         if idx.size:
-            off = self.layout.offsets[idx]
             st = starts[idx].numpy()
-            d.qpos[self._qx[idx]] = st[:, 0] + off[:, 0]
-            d.qpos[self._qy[idx]] = st[:, 1] + off[:, 1]
+            d.qpos[self._qx[idx]] = st[:, 0]
+            d.qpos[self._qy[idx]] = st[:, 1]
             d.qpos[self._qyaw[idx]] = st[:, 2]
             dofs = self.layout.dof_base[idx].reshape(-1)
             d.qvel[dofs] = 0.0
