@@ -187,6 +187,8 @@ def render_frame(
     pedestrians: Any = None,
     pedestrians_active: Any = None,
     lidar_points: Any = None,
+    lidar_valid: Any = None,
+    lidar_frame: str = "world",
     path: Any = None,
     robot_radius: float = 0.2,
     pedestrian_size: float | None = None,
@@ -204,7 +206,10 @@ def render_frame(
         goal: ``(x, y)`` of the goal.
         pedestrians: ``[P, 4]`` ``(x, y, vx, vy)``; drawn as boxes with velocity arrows (x 2 s).
         pedestrians_active: ``[P]`` bool mask (default: all rows).
-        lidar_points: ``[B, 2 or 3]`` LiDAR hits in the world frame (non-finite rows are skipped).
+        lidar_points: ``[B, 2 or 3]`` LiDAR hits (non-finite rows are skipped).
+        lidar_valid: ``[B]`` bool mask of the hits to draw (the env's ``lidar_valid``).
+        lidar_frame: ``"world"``, or ``"robot"`` for points in the robot frame R (the env's
+            ``("sensors", "lidar_points")``), moved to the world with ``robot_pose``.
         path: ``[T, 2+]`` robot positions so far.
         robot_radius: Radius of the robot disc.
         pedestrian_size: Side of the pedestrian squares (default: the map's pedestrian box).
@@ -233,9 +238,20 @@ def render_frame(
         p = _array(path)
         if p.ndim == 2 and len(p):
             ax.plot(p[:, 0], p[:, 1], "-", color=_COLORS["path"], linewidth=1.2, zorder=8)
+    if lidar_frame not in ("world", "robot"):
+        raise ValueError(f"lidar_frame: expected 'world' or 'robot', got {lidar_frame!r}")
     if lidar_points is not None:
-        lp = _array(lidar_points).reshape(-1, _array(lidar_points).shape[-1])
-        ok = np.isfinite(lp[:, :2]).all(axis=1)
+        lp = _array(lidar_points)
+        lp = lp.reshape(-1, lp.shape[-1])[:, :2].copy()
+        if lidar_frame == "robot":
+            if robot_pose is None:
+                raise ValueError("lidar_frame='robot' needs robot_pose")
+            rx, ry, ryaw = _array(robot_pose).reshape(-1)[:3]
+            c, s_ = math.cos(ryaw), math.sin(ryaw)
+            lp = np.stack([rx + c * lp[:, 0] - s_ * lp[:, 1], ry + s_ * lp[:, 0] + c * lp[:, 1]], axis=1)
+        ok = np.isfinite(lp).all(axis=1)
+        if lidar_valid is not None:
+            ok &= _array(lidar_valid).astype(bool).reshape(-1)
         ax.scatter(lp[ok, 0], lp[ok, 1], s=3, color=_COLORS["lidar"], zorder=9, linewidths=0)
     if goal is not None:
         g = _array(goal).reshape(-1)

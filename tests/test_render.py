@@ -58,3 +58,17 @@ def test_cli_and_view(tmp_path):
     assert (tmp_path / "m3.png").stat().st_size > 5_000
     (x0, x1), (y0, y1) = scenario_view(load_map("m3"))
     assert x0 < -9.5 and x1 > -4.0 and x1 < 5.0
+
+
+def test_lidar_points_in_the_robot_frame_land_where_world_points_do():
+    spec = load_map("t0s")
+    pose = torch.tensor([0.0, 0.0, 1.5707963])
+    local = torch.tensor([[1.0, 0.0, 0.17], [2.0, 0.0, 0.17], [float("nan"), 0.0, 0.17]])
+    valid = torch.tensor([True, False, False])
+    world = torch.tensor([[0.0, 1.0], [0.0, 2.0], [0.0, 0.0]])
+    a = render_frame(spec, robot_pose=pose, lidar_points=local, lidar_valid=valid, lidar_frame="robot")
+    b = render_frame(spec, robot_pose=pose, lidar_points=world[:1])
+    pa, pb = a.collections[-1].get_offsets(), b.collections[-1].get_offsets()
+    assert pa.shape == (1, 2) and abs(pa - pb).max() < 1e-6
+    with pytest.raises(ValueError, match="lidar_frame"):
+        render_frame(spec, lidar_points=local, lidar_frame="sensor")
