@@ -367,14 +367,22 @@ def rows(table: str) -> list[list[str]]:
     return out
 
 
+#: Each wall block is lengthened by this much at both ends so that the <= 0.05 m gaps between
+#: neighbouring blocks of the world files are closed (MAPS.md: "treat them as closed"); a LiDAR beam
+#: would otherwise slip through them.
+WALL_EXTENSION = 0.03
+
+
 def walls(table: str, *, override: dict[int, tuple[float, float]] | None = None) -> list[BoxObstacle]:
-    """brick_box_3x1x3 blocks: 3 (local x) x 1 (local y) x 3 m, centre z 1.5, yaw as in the world."""
+    """brick_box_3x1x3 blocks: 3 (local x, plus 2 x WALL_EXTENSION) x 1 (local y) x 3 m, centre z 1.5,
+    yaw as in the world."""
     out = []
     for r in rows(table):
         n, cx, cy, yaw = int(r[0]), float(r[1]), float(r[2]), float(r[3])
         if override and n in override:
             cx, cy = override[n]
-        out.append(BoxObstacle(name=f"wall_{n}", kind="wall", center=(cx, cy), size=(3.0, 1.0, 3.0), yaw=yaw))
+        out.append(BoxObstacle(name=f"wall_{n}", kind="wall", center=(cx, cy), size=(3.0 + 2 * WALL_EXTENSION, 1.0, 3.0),
+                               yaw=yaw))
     return out
 
 
@@ -631,7 +639,7 @@ def verify_footprints(tol: float = 0.02) -> list[str]:
             ours = (min(b[0][0] for b in bs), max(b[0][1] for b in bs), min(b[1][0] for b in bs), max(b[1][1] for b in bs))
             ref = rng(fx) + rng(fy)
             err = max(abs(a - b) for a, b in zip(ours, ref))
-            if err > tol:
+            if err > tol + (WALL_EXTENSION if key.startswith("WALLS_") else 0.0):
                 problems.append(f"{key} {r[0]}: footprint {ours} vs MAPS.md {ref} (error {err:.3f} m)")
     return problems
 

@@ -33,7 +33,8 @@ def test_all_expected_maps_are_shipped():
 def test_map_loads_and_round_trips(name):
     spec = load_map(name)
     assert spec.name == name
-    assert spec.walls and all(w.kind == "wall" and w.size == (3.0, 1.0, 3.0) for w in spec.walls)
+    # brick_box_3x1x3, lengthened by 0.03 m at both ends to close the <= 0.05 m gaps between blocks
+    assert spec.walls and all(w.kind == "wall" and w.size == (3.06, 1.0, 3.0) for w in spec.walls)
     assert map_from_dict(spec.to_dict()) == spec
     assert load_map(map_path(name)) == spec
 

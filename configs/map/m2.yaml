@@ -21,282 +21,282 @@ walls:
 - name: wall_1
   kind: wall
   center: [-0.464, -7.009]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_2
   kind: wall
   center: [2.51, -7.002]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_3
   kind: wall
   center: [5.501, -6.995]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_4
   kind: wall
   center: [8.454, -6.989]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_5
   kind: wall
   center: [11.448, -6.976]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_6
   kind: wall
   center: [14.43, -6.962]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_7
   kind: wall
   center: [17.419, -6.969]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_8
   kind: wall
   center: [20.419, -6.976]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_9
   kind: wall
   center: [23.386, -6.985]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_10
   kind: wall
   center: [-7.498, -4.007]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_11
   kind: wall
   center: [-11.491, -2.022]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_12
   kind: wall
   center: [-3.505, -1.992]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_13
   kind: wall
   center: [-0.525, -1.981]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_14
   kind: wall
   center: [2.477, -1.977]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_15
   kind: wall
   center: [5.475, -1.971]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_16
   kind: wall
   center: [-11.453, 1.957]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_17
   kind: wall
   center: [-3.479, 1.985]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_18
   kind: wall
   center: [-2.544, 2.023]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_19
   kind: wall
   center: [0.499, 3.016]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_20
   kind: wall
   center: [3.484, 2.992]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_21
   kind: wall
   center: [5.22, 2.948]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_22
   kind: wall
   center: [-7.464, 3.945]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_23
   kind: wall
   center: [-0.537, 5.995]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_24
   kind: wall
   center: [2.474, 6.015]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_25
   kind: wall
   center: [5.472, 5.992]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_26
   kind: wall
   center: [8.444, 5.991]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_27
   kind: wall
   center: [11.438, 5.992]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_28
   kind: wall
   center: [14.438, 5.99]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_29
   kind: wall
   center: [17.409, 5.968]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_30
   kind: wall
   center: [20.393, 5.975]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_31
   kind: wall
   center: [23.375, 5.972]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_32
   kind: wall
   center: [-12.446, -0.027]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_33
   kind: wall
   center: [-11.439, -0.015]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_34
   kind: wall
   center: [-9.484, -3.018]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_35
   kind: wall
   center: [-9.453, 2.95]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_36
   kind: wall
   center: [-5.511, -3.013]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_37
   kind: wall
   center: [-5.467, 2.97]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_38
   kind: wall
   center: [-2.517, -0.029]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_39
   kind: wall
   center: [-1.464, -6.04]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_40
   kind: wall
   center: [-1.518, -3.991]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_41
   kind: wall
   center: [-1.503, 0.0]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_42
   kind: wall
   center: [-1.498, 3.985]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_43
   kind: wall
   center: [6.476, -5.26]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_44
   kind: wall
   center: [6.47, -3.971]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_45
   kind: wall
   center: [6.496, -1.482]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_46
   kind: wall
   center: [6.476, -0.003]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_47
   kind: wall
   center: [6.5, 1.51]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_48
   kind: wall
   center: [6.474, 3.998]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_49
   kind: wall
   center: [15.439, -4.962]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_50
   kind: wall
   center: [15.429, -1.97]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_51
   kind: wall
   center: [15.421, 0.986]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_52
   kind: wall
   center: [15.425, 4.013]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_53
   kind: wall
   center: [25.328, -5.009]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_54
   kind: wall
   center: [25.332, -2.01]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_55
   kind: wall
   center: [25.338, 0.988]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_56
   kind: wall
   center: [25.346, 3.97]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 obstacles:
 - type: cylinder

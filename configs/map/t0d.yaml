@@ -20,42 +20,42 @@ walls:
 - name: wall_1
   kind: wall
   center: [-1.51, -2.498]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_2
   kind: wall
   center: [1.492, -2.496]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_3
   kind: wall
   center: [-1.503, 2.508]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_4
   kind: wall
   center: [1.501, 2.513]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_5
   kind: wall
   center: [-3.513, -1.503]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_6
   kind: wall
   center: [-3.502, 1.502]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_7
   kind: wall
   center: [3.488, -1.478]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_8
   kind: wall
   center: [3.498, 1.514]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 obstacles: []
 pedestrians:

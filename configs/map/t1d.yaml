@@ -26,82 +26,82 @@ walls:
 - name: wall_1
   kind: wall
   center: [-4.513, -5.505]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_2
   kind: wall
   center: [-1.51, -5.5]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_3
   kind: wall
   center: [1.492, -5.508]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_4
   kind: wall
   center: [4.493, -5.506]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_5
   kind: wall
   center: [-4.509, 5.491]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_6
   kind: wall
   center: [-1.503, 5.494]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_7
   kind: wall
   center: [1.501, 5.492]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_8
   kind: wall
   center: [4.506, 5.497]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_9
   kind: wall
   center: [-6.518, -4.501]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_10
   kind: wall
   center: [-6.518, -1.509]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_11
   kind: wall
   center: [-6.524, 1.489]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_12
   kind: wall
   center: [-6.521, 4.495]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5726
 - name: wall_13
   kind: wall
   center: [6.505, -4.492]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_14
   kind: wall
   center: [6.496, -1.482]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_15
   kind: wall
   center: [6.5, 1.51]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_16
   kind: wall
   center: [6.505, 4.509]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 obstacles: []
 pedestrians:

@@ -20,77 +20,77 @@ walls:
 - name: wall_1
   kind: wall
   center: [1.268, -5.479]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_2
   kind: wall
   center: [4.255, -5.477]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_3
   kind: wall
   center: [-3.582, -1.494]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_4
   kind: wall
   center: [-1.185, -1.485]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_5
   kind: wall
   center: [-4.49, 4.463]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_6
   kind: wall
   center: [-1.522, 4.46]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_7
   kind: wall
   center: [1.419, 4.459]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_8
   kind: wall
   center: [4.378, 4.465]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_9
   kind: wall
   center: [-5.557, -0.485]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_10
   kind: wall
   center: [-5.542, 2.469]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5726
 - name: wall_11
   kind: wall
   center: [-0.253, -4.492]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_12
   kind: wall
   center: [-0.232, -3.011]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_13
   kind: wall
   center: [5.353, -3.495]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_14
   kind: wall
   center: [5.37, -0.502]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_15
   kind: wall
   center: [5.373, 2.476]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 obstacles:
 - type: cylinder

@@ -21,87 +21,87 @@ walls:
 - name: wall_1
   kind: wall
   center: [0.517, -4.496]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_2
   kind: wall
   center: [3.507, -4.495]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_3
   kind: wall
   center: [6.499, -4.496]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_4
   kind: wall
   center: [-5.44, -1.514]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_5
   kind: wall
   center: [-2.453, -1.513]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_6
   kind: wall
   center: [5.104, -0.523]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_7
   kind: wall
   center: [7.209, -0.51]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_8
   kind: wall
   center: [2.221, 2.475]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_9
   kind: wall
   center: [-4.49, 4.463]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_10
   kind: wall
   center: [-1.522, 4.46]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 0.0
 - name: wall_11
   kind: wall
   center: [-6.447, 0.482]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_12
   kind: wall
   center: [-6.45, 3.461]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5726
 - name: wall_13
   kind: wall
   center: [-1.467, -3.492]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_14
   kind: wall
   center: [0.464, 3.459]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_15
   kind: wall
   center: [3.175, 0.49]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_16
   kind: wall
   center: [8.513, -3.519]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 - name: wall_17
   kind: wall
   center: [8.505, -1.49]
-  size: [3.0, 1.0, 3.0]
+  size: [3.06, 1.0, 3.0]
   yaw: 1.5694
 obstacles: []
 pedestrians:
