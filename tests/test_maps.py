@@ -233,3 +233,13 @@ def test_random_room_density_and_errors():
         random_room(seed=0, num_pedestrians=1, pedestrian_route="zigzag")
     rg = random_room(seed=1, num_pedestrians=2, pedestrian_route="random_goals")
     assert all(g.route == "random_goals" and not g.waypoints for g in rg.pedestrians)
+
+
+def test_shipped_map_files_match_the_maps_md_tables():
+    """configs/map/*.yaml are exactly what tentarl.sim.make_maps builds from the MAPS.md tables."""
+    from pathlib import Path
+
+    from tentarl.sim.make_maps import main
+
+    out = Path(__file__).resolve().parents[1] / "configs" / "map"
+    assert main(["--check", "--out", str(out)]) == 0
