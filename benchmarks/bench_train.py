@@ -20,9 +20,9 @@ import time
 
 ARRANGEMENTS = {
     # name: overrides
-    "single-1": ["collector=single", "num_workers=1", "threads=1"],
-    "single-2": ["collector=single", "num_workers=1", "threads=2"],
-    "multi-2": ["collector=multi", "num_workers=2", "threads=1"],
+    "single-1": ["collector=single", "ppo.num_workers=1", "threads=1"],
+    "single-2": ["collector=single", "ppo.num_workers=1", "threads=2"],
+    "multi-2": ["collector=multi", "ppo.num_workers=2", "threads=1"],
 }
 
 

@@ -77,3 +77,11 @@ def test_bad_overrides_fail_at_start_naming_them(overrides, match, capsys):
     with pytest.raises(SystemExit):
         train_cli(overrides)
     assert "error" in capsys.readouterr().err
+
+
+def test_two_collector_processes(tmp_path):
+    cfg = load_config(["recipe=laser_fc", "total_frames=64", *TINY, "ppo.num_envs=4", "ppo.frames_per_batch=32",
+                       "ppo.num_workers=2"])
+    assert cfg.use_multi_collector
+    summary = train(cfg, output_dir=tmp_path)
+    assert summary["frames"] == 64 and len(_rows(tmp_path)) == 2

@@ -13,3 +13,4 @@ entropy_coeff: 0.001
 critic_coeff: 0.5
 max_grad_norm: 0.5
 normalize_advantage: true
+num_workers: 1           # collector processes, each stepping num_envs / num_workers worlds

@@ -24,7 +24,7 @@ _TRAIN_HELP = """usage: tentarl-train [key=value ...] [--print-config]
 Trains one recipe with PPO. Groups: recipe={recipes}
   ppo=paper|fast  curriculum=paper|success|t0s  observation=...  model=...
 Common overrides: total_frames=N  seed=N  device=cpu|cuda  ppo.num_envs=N
-  num_workers=N (collector processes)  output_dir=PATH (an existing run folder resumes)
+  ppo.num_workers=N (collector processes)  output_dir=PATH (an existing run folder resumes)
   progress=false  resume=false  threads=N
 """
 

@@ -53,7 +53,8 @@ class PPOConfig:
     """PPO hyper-parameters (mirrors ``configs/ppo/*.yaml``).
 
     ``frames_per_batch`` counts the frames of all worlds in one rollout; it must be a multiple
-    of ``num_envs`` and of ``minibatch_size``.
+    of ``num_envs`` and of ``minibatch_size``. ``num_workers`` collector processes step
+    ``num_envs / num_workers`` worlds each (a ``MultiSyncCollector`` when > 1).
 
     Examples:
         >>> from tentarl.training import PPOConfig
@@ -78,14 +79,17 @@ class PPOConfig:
     critic_coeff: float = 0.5
     max_grad_norm: float = 0.5
     normalize_advantage: bool = True
+    num_workers: int = 1
 
     def __post_init__(self) -> None:
-        for name in ("num_envs", "frames_per_batch", "minibatch_size", "epochs"):
+        for name in ("num_envs", "frames_per_batch", "minibatch_size", "epochs", "num_workers"):
             _check_int("ppo", name, getattr(self, name), 1)
         if self.frames_per_batch % self.num_envs:
             raise ValueError(
                 f"ppo.frames_per_batch ({self.frames_per_batch}) must be a multiple of ppo.num_envs ({self.num_envs})"
             )
+        if self.num_envs % self.num_workers:
+            raise ValueError(f"ppo.num_envs ({self.num_envs}) must be a multiple of ppo.num_workers ({self.num_workers})")
         if self.frames_per_batch % self.minibatch_size:
             raise ValueError(
                 f"ppo.frames_per_batch ({self.frames_per_batch}) must be a multiple of ppo.minibatch_size "
@@ -237,15 +241,19 @@ class TrainConfig:
     device: str = "cpu"
     env_device: str = "cpu"
     collector: str = "auto"
-    num_workers: int = 1
     threads: int | None = None
     output_dir: str | None = None
     log_interval: int = 1
     checkpoint_interval: int = 10
     progress: bool = True
     resume: bool = True
+    time_limit_minutes: float | None = None
 
     def __post_init__(self) -> None:
+        if self.time_limit_minutes is not None and not (
+            isinstance(self.time_limit_minutes, (int, float)) and self.time_limit_minutes > 0
+        ):
+            raise ValueError(f"time_limit_minutes must be > 0 (or null), got {self.time_limit_minutes!r}")
         if self.total_frames is not None and (
             not isinstance(self.total_frames, int) or isinstance(self.total_frames, bool) or self.total_frames < 1
         ):
@@ -256,15 +264,10 @@ class TrainConfig:
             raise ValueError(f"seed must be an int >= 0, got {self.seed!r}")
         if self.collector not in ("auto", "single", "multi"):
             raise ValueError(f"collector must be 'auto', 'single' or 'multi', got {self.collector!r}")
-        _check_int("train", "num_workers", self.num_workers, 1)
         _check_int("train", "log_interval", self.log_interval, 1)
         _check_int("train", "checkpoint_interval", self.checkpoint_interval, 1)
         if self.threads is not None:
             _check_int("train", "threads", self.threads, 1)
-        if self.ppo.num_envs % self.num_workers:
-            raise ValueError(
-                f"ppo.num_envs ({self.ppo.num_envs}) must be a multiple of num_workers ({self.num_workers})"
-            )
         for name in ("device", "env_device"):
             dev = getattr(self, name)
             if not isinstance(dev, str) or not (dev == "cpu" or dev.startswith("cuda")):
@@ -287,9 +290,9 @@ class TrainConfig:
 
     @property
     def use_multi_collector(self) -> bool:
-        """Whether the run uses a ``MultiSyncCollector`` (``collector`` and ``num_workers``)."""
+        """Whether the run uses a ``MultiSyncCollector`` (``collector`` and ``ppo.num_workers``)."""
         if self.collector == "auto":
-            return self.num_workers > 1
+            return self.ppo.num_workers > 1
         return self.collector == "multi"
 
     @classmethod

@@ -200,15 +200,15 @@ class PPOTrainer:
 
     # -- collection ----------------------------------------------------------------------
     def make_collector(self, map_name: str):
-        """A ``Collector`` (one process) or ``MultiSyncCollector`` (``num_workers`` processes)."""
+        """A ``Collector`` (one process) or ``MultiSyncCollector`` (``ppo.num_workers`` processes)."""
         cfg = self.config
         ppo = cfg.ppo
         seed = cfg.seed * 1000 + 10 * self.curriculum.stage + self.iteration % 7919
         common = dict(frames_per_batch=ppo.frames_per_batch, total_frames=-1, policy_device=cfg.device,
                       env_device=cfg.env_device, storing_device=cfg.device)
         if cfg.use_multi_collector:
-            per = ppo.num_envs // cfg.num_workers
-            fns = [functools.partial(_env_factory, cfg, map_name, per, seed + 101 * w) for w in range(cfg.num_workers)]
+            per = ppo.num_envs // ppo.num_workers
+            fns = [functools.partial(_env_factory, cfg, map_name, per, seed + 101 * w) for w in range(ppo.num_workers)]
             return MultiSyncCollector(fns, self.actor, cat_results="stack", **common)
         env = make_training_env(cfg, map_name, num_envs=ppo.num_envs, seed=seed)
         return Collector(env, self.actor, **common)
@@ -256,7 +256,7 @@ class PPOTrainer:
         start_frames, start_time = self.frames, time.monotonic()
         last = {}
         try:
-            while self.frames < total:
+            while self.frames < total and not self._out_of_time(start_time):
                 map_name = self.curriculum.map_name
                 collector = self.make_collector(map_name)
                 try:
@@ -279,7 +279,7 @@ class PPOTrainer:
                         if self.iteration % cfg.checkpoint_interval == 0:
                             self.save()
                         t_iter = time.monotonic()
-                        if self.frames >= total:
+                        if self.frames >= total or self._out_of_time(start_time):
                             break
                         if self.curriculum.should_advance():
                             self.curriculum.advance()
@@ -304,6 +304,10 @@ class PPOTrainer:
             "resumed": self.resumed,
             "output_dir": self.output_dir,
         }
+
+    def _out_of_time(self, start_time: float) -> bool:
+        limit = self.config.time_limit_minutes
+        return limit is not None and time.monotonic() - start_time >= 60 * limit
 
     def _log_row(self, stats, losses, frames, t0, t1, t2, map_name) -> dict[str, Any]:
         n_ep = stats["episodes"]
