@@ -1,0 +1,151 @@
+"""Console entry point ``tentarl-eval`` (hydra-style ``key=value`` overrides).
+
+::
+
+    tentarl-eval policy=dwa maps=[m1,m2,m3,m4,m5] episodes=50 seed=0
+    tentarl-eval policy=teb planner.iterations=20 maps=[m4] episodes=10 max_steps=600
+    tentarl-eval policy=runs/tentabot_fc-seed0 maps=[m1] episodes=10
+    tentarl-eval policy=pretrained:tentabot_1dcnn_fc
+    tentarl-eval policy=dwa --print-config
+
+Writes to ``output_dir`` (default ``eval/<policy>-seed<seed>``): ``results.csv`` and
+``results.json`` (one row per map: rates with 95% Wilson intervals, time to goal, path length,
+SPL, pedestrian distances), ``episodes.json`` (every episode: outcome, path, per-step
+pedestrian distance), ``config.json``, ``rates.png`` (bar chart) and ``episodes_<map>.png``
+(top-down plot of the episodes). The configs are read from the installed package
+(``pkg://tentarl.configs``).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+__all__ = ["evaluate", "run_evaluation"]
+
+_HELP = """usage: tentarl-eval [key=value ...] [--print-config]
+
+Evaluates a policy on maps and writes a table, CSV/JSON and figures.
+  policy=<run folder | checkpoint file | pretrained:NAME | tentabot_heuristic | dwa | teb>
+  maps=[m1,m2,m3,m4,m5]  episodes=50  seed=0  max_steps=null  output_dir=PATH  plots=true
+  threads=1  env.<make_env option>=value  planner.<parameter>=value (planner policies)
+Shipped policies: {pretrained}
+"""
+
+
+def _fail(err: Exception) -> None:
+    print(f"tentarl-eval: error: {err}", file=sys.stderr)
+    raise SystemExit(2)
+
+
+def run_evaluation(config: Any, *, echo: Any = print) -> dict[str, Any]:
+    """Runs one validated :class:`tentarl.evaluation.config.EvalConfig`; returns the results.
+
+    Returns:
+        ``{"rows": [summary per map], "output_dir": str, "files": {name: path}, "seconds": float}``.
+
+    Examples:
+        >>> import tempfile
+        >>> from tentarl.evaluation.cli import run_evaluation
+        >>> from tentarl.evaluation.config import EvalConfig
+        >>> cfg = EvalConfig(policy="dwa", maps=["t0s"], episodes=2, max_steps=4, plots=False,
+        ...                  output_dir=tempfile.mkdtemp())
+        >>> out = run_evaluation(cfg, echo=lambda *a: None)
+        >>> out["rows"][0]["map"], out["rows"][0]["timeout_rate"], sorted(out["files"])
+        ('t0s', 1.0, ['config', 'csv', 'episodes', 'json'])
+    """
+    import torch
+
+    from tentarl.evaluation.metrics import summarize
+    from tentarl.evaluation.policies import resolve_policy
+    from tentarl.evaluation.report import format_table, plot_episodes, plot_rates, write_csv, write_json
+    from tentarl.evaluation.runner import evaluate_maps
+
+    if config.threads is not None:
+        torch.set_num_threads(config.threads)
+    source = resolve_policy(config.policy, planner_overrides=config.planner if config.policy in _planners() else None)
+    safe = source.name.replace("pretrained:", "pretrained-").replace("/", "_")
+    out_dir = Path(config.output_dir or Path("eval") / f"{safe}-seed{config.seed}")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    tic = time.monotonic()
+    logs = evaluate_maps(source, list(config.maps), episodes=config.episodes, seed=config.seed,
+                         max_steps=config.max_steps, env_options=dict(config.env), log=echo)
+    rows = [{"policy": source.name, "map": name, **summarize(map_logs)} for name, map_logs in logs.items()]
+    seconds = time.monotonic() - tic
+    echo(format_table(rows))
+    files = {
+        "csv": write_csv(rows, out_dir / "results.csv"),
+        "json": write_json({"policy": source.name, "checkpoint": source.checkpoint, "rows": rows,
+                            "seconds": seconds}, out_dir / "results.json"),
+        "episodes": write_json({name: [e.to_dict() for e in map_logs] for name, map_logs in logs.items()},
+                               out_dir / "episodes.json"),
+        "config": write_json({**config.to_dict(), "resolved_policy": source.name,
+                              "planner_config": _asdict(source.planner_config)}, out_dir / "config.json"),
+    }
+    if config.plots:
+        from tentarl.sim.maps import load_map
+
+        files["rates"] = plot_rates(rows, out_dir / "rates.png", title=f"{source.name}: outcomes per map "
+                                    f"({config.episodes} episodes, seed {config.seed}; 95% Wilson intervals)")
+        for name, map_logs in logs.items():
+            files[f"episodes_{Path(name).stem}"] = plot_episodes(load_map(name), map_logs,
+                                                                  out_dir / f"episodes_{Path(name).stem}.png")
+    echo(f"wrote {out_dir} ({', '.join(sorted(p.name for p in map(Path, files.values())))}) in {seconds:.0f} s")
+    return {"rows": rows, "output_dir": str(out_dir), "files": {k: str(v) for k, v in files.items()},
+            "seconds": seconds}
+
+
+def _planners() -> list[str]:
+    from tentarl.planners import PLANNERS
+
+    return list(PLANNERS)
+
+
+def _asdict(x: Any) -> Any:
+    import dataclasses
+
+    return dataclasses.asdict(x) if dataclasses.is_dataclass(x) else None
+
+
+def evaluate(argv: Sequence[str] | None = None) -> dict[str, Any] | None:
+    """``tentarl-eval``: compose the config from ``argv`` overrides, evaluate, write the results.
+
+    A bad override, an unknown map or planner, or a missing / corrupt checkpoint stops with exit
+    code 2 and a message naming the offending value or file.
+
+    Examples:
+        >>> from tentarl.evaluation.cli import evaluate
+        >>> evaluate(["policy=/no/such/checkpoint.pt", "maps=[m1]"])
+        Traceback (most recent call last):
+        ...
+        SystemExit: 2
+    """
+    from tentarl.evaluation.config import load_eval_config
+    from tentarl.evaluation.policies import list_pretrained
+
+    args = list(sys.argv[1:] if argv is None else argv)
+    if any(a in ("-h", "--help") for a in args):
+        print(_HELP.format(pretrained=", ".join(f"pretrained:{n}" for n in list_pretrained()) or "(none)"))
+        return None
+    print_config = "--print-config" in args
+    args = [a for a in args if a != "--print-config"]
+    bad = [a for a in args if "=" not in a]
+    if bad:
+        _fail(ValueError(f"overrides must look like key=value, got {bad}"))
+    try:
+        cfg = load_eval_config(args)
+    except ValueError as err:
+        _fail(err)
+    if print_config:
+        import yaml
+
+        print(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
+        return None
+    try:
+        return run_evaluation(cfg)
+    except ValueError as err:  # CheckpointError is a ValueError
+        _fail(err)
+    return None
