@@ -85,3 +85,12 @@ def test_two_collector_processes(tmp_path):
     assert cfg.use_multi_collector
     summary = train(cfg, output_dir=tmp_path)
     assert summary["frames"] == 64 and len(_rows(tmp_path)) == 2
+
+
+def test_curriculum_moves_to_the_next_map(tmp_path):
+    cfg = load_config(["recipe=laser_fc", "total_frames=48", *TINY, "curriculum.stages=[t0s,t1s]",
+                       "curriculum.stage_frames=16"])
+    summary = train(cfg, output_dir=tmp_path)
+    rows = _rows(tmp_path)
+    assert [r["map"] for r in rows] == ["t0s", "t1s", "t1s"]
+    assert summary["map"] == "t1s" and summary["curriculum"][0]["map"] == "t0s"
