@@ -2,9 +2,12 @@
 
 Prints, for N = 1, 16, 64 worlds of T2(D) with full sensing (LiDAR 360 beams + the depth camera
 of configs/robot/turtlebot3.yaml), world-steps per second (``N`` x batched steps per second)
-and the split of a step: physics (pedestrian mocap update, ``mj_step`` x 15, kinematics and
-collision refresh), pedestrians (social force model), ray casts (``mj_multiRay`` in the thread
-pool) and tensor work (everything else: noise, frames, metrics, TensorDict, TorchRL step).
+and the split of a step (shares of wall time): physics (``mj_step`` x 15, pedestrian mocap
+update, kinematics and collision refresh), pedestrians (social force model; runs in a worker
+thread during ``mj_step``, so only the time waited for it after ``mj_step`` counts), ray casts
+(``mj_multiRay`` in the thread pool) and tensor work (everything else: noise, frames, metrics,
+TensorDict, TorchRL's step). ``cpu ms/step`` is the CPU time of all threads per batched step
+(``time.process_time``), the figure that does not depend on other processes' load.
 
 Usage:
     python benchmarks/bench_env.py [--steps 200] [--sizes 1 16 64] [--threads 2] [--map t2d]
@@ -30,15 +33,18 @@ def bench(map_name: str, n: int, steps: int, threads: int, robot: str, depth: bo
         td["action"] = torch.randint(0, k, (n,), generator=gen)
         td = env.step_and_maybe_reset(td)[1]
     env.timings = {}
+    cpu = time.process_time()
     tic = time.perf_counter()
     for _ in range(steps):
         td["action"] = torch.randint(0, k, (n,), generator=gen)
         td = env.step_and_maybe_reset(td)[1]
     total = time.perf_counter() - tic
+    cpu = time.process_time() - cpu
     t = env.timings
     out = {
         "steps_per_s": n * steps / total,
         "batched_ms": 1e3 * total / steps,
+        "cpu_ms": 1e3 * cpu / steps,
         "physics": t.get("physics", 0.0) / total,
         "pedestrians": t.get("pedestrians", 0.0) / total,
         "ray_casts": t.get("ray_casts", 0.0) / total,
@@ -61,11 +67,12 @@ def main() -> None:
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"map {args.map}, robot {args.robot}, depth camera {'off' if args.no_depth else 'on'}, "
           f"{args.threads} ray thread(s), torch threads 1, {os.cpu_count()} CPUs, load avg {load:.2f}")
-    print(f"{'N':>4} {'env steps/s':>12} {'ms/batch step':>14} {'physics':>8} {'peds':>6} {'rays':>6} {'tensor':>7}")
+    print(f"{'N':>4} {'env steps/s':>12} {'ms/batch step':>14} {'cpu ms/step':>12} {'physics':>8} {'peds':>6} "
+          f"{'rays':>6} {'tensor':>7}")
     for n in args.sizes:
         steps = max(20, args.steps if n > 1 else args.steps * 4)
         r = bench(args.map, n, steps, args.threads, args.robot, not args.no_depth)
-        print(f"{n:>4} {r['steps_per_s']:>12.0f} {r['batched_ms']:>14.2f} {r['physics']:>8.0%} "
+        print(f"{n:>4} {r['steps_per_s']:>12.0f} {r['batched_ms']:>14.2f} {r['cpu_ms']:>12.2f} {r['physics']:>8.0%} "
               f"{r['pedestrians']:>6.0%} {r['ray_casts']:>6.0%} {r['tensor_work']:>7.0%}")
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"load avg after: {load:.2f} (other agents may share this machine)")

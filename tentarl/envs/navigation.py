@@ -5,10 +5,11 @@ One step of all ``N`` worlds (``batch_size = [N]``):
 1. the action index picks a row ``(v, w)`` of ``env.primitives.actions``; the body-frame drive
    actuators get it as their velocity targets, once (``drive_forward = v``, ``drive_yaw = w``,
    ``drive_lateral = 0``);
-2. the pedestrians advance by ``action_duration`` (:class:`tentarl.sim.pedestrians.PedestrianSimulator`)
-   and their mocap bodies move there;
-3. physics: one ``mj_step(model, data, nstep)`` for all worlds (0.15 s = 15 steps of 0.01 s);
-   the actuators' force limits bound the accelerations, contacts are MuJoCo's;
+2. physics: one ``mj_step(model, data, nstep)`` for all worlds (0.15 s = 15 steps of 0.01 s);
+   the actuators' force limits bound the accelerations, contacts are MuJoCo's; meanwhile (in a
+   worker thread) the pedestrians advance by ``action_duration``
+   (:class:`tentarl.sim.pedestrians.PedestrianSimulator`); their mocap bodies hold their
+   start-of-action poses during the action and then move to the new ones;
 4. sensing: ``mj_kinematics`` + ``mj_collision`` at the final state, then one ``mj_multiRay``
    per world and sensor (LiDAR, depth camera) over a small thread pool; hits become points in the
    sensor frame and then in R through the transforms of the robot's kinematic chain
@@ -50,6 +51,7 @@ from __future__ import annotations
 
 import math
 import time
+from concurrent.futures import ThreadPoolExecutor
 from collections.abc import Sequence
 
 import numpy as np
@@ -201,6 +203,7 @@ class NavigationEnv(EnvBase):
             react_to_robot=self.config.pedestrians_react_to_robot,
         )
         self._num_ped = self.pedestrian_sim.num_pedestrians
+        self._ped_pool = ThreadPoolExecutor(max_workers=1) if self.config.num_threads > 1 else None
         mocap = lay.mocap
         self._ped_valid = mocap >= 0  # [N, Pm]
         self._ped_mocap = mocap[self._ped_valid]
@@ -333,7 +336,8 @@ class NavigationEnv(EnvBase):
                 hit[self.layout.geom_world[np.where(r1, g1, g2)[sel]]] = True
         return hit
 
-    def _sense(self) -> dict[str, torch.Tensor]:
+    def _sense(self, worlds: np.ndarray | None = None) -> dict[str, torch.Tensor]:
+        # worlds: cast only there (a partial reset: the other rows are discarded by EnvBase)
         d = self.mj_data
         n = self.num_envs
         site_pos = d.site_xpos
@@ -354,7 +358,7 @@ class NavigationEnv(EnvBase):
             )
             batches.append(depth)
         tic = time.perf_counter()
-        self._caster.cast(batches)
+        self._caster.cast(batches, worlds=worlds)
         self._tick("ray_casts", tic)
 
         # sensor -> R transforms from the kinematic chain
@@ -366,7 +370,7 @@ class NavigationEnv(EnvBase):
         gen = self._generator
         reading = process_lidar(
             torch.from_numpy(lidar.dist), self._lidar_dirs, self.lidar, generator=gen,
-            transform=transforms[self.lidar.site],
+            transform=transforms[self.lidar.site], dtype=torch.float32,
         )
         gid = torch.from_numpy(lidar.geomid)
         static_hit = (gid >= 0) & (gid < self._num_static[:, None])
@@ -382,12 +386,12 @@ class NavigationEnv(EnvBase):
         if self._use_depth:
             dr = process_depth(
                 torch.from_numpy(depth.dist), self._depth_dirs, self.depth_camera, generator=gen,
-                transform=transforms[self.depth_camera.site],
+                transform=transforms[self.depth_camera.site], dtype=torch.float32,
             )
             pts, valid = drop_floor(dr.points, dr.valid, floor_z=self.depth_camera.floor_z)
             out["depth_points"], out["depth_valid"] = pts, valid
         else:
-            out["depth_points"] = torch.zeros(n, dcount, 3, dtype=torch.float64)
+            out["depth_points"] = torch.zeros(n, dcount, 3, dtype=torch.float32)
             out["depth_valid"] = torch.zeros(n, dcount, dtype=torch.bool)
         return out
 
@@ -432,6 +436,12 @@ class NavigationEnv(EnvBase):
             batch_size=[n],
         )
         return td.to(dev) if dev is not None and dev != torch.device("cpu") else td
+
+    def _pedestrian_step(self, num_threads: int, robot_xy: torch.Tensor | None) -> None:
+        # OpenMP thread counts are per calling thread: keep the worker at the caller's setting
+        if torch.get_num_threads() != num_threads:
+            torch.set_num_threads(num_threads)
+        self.pedestrian_sim.step(self.config.action_duration, robot_xy=robot_xy)
 
     def _tick(self, key: str, tic: float) -> float:
         now = time.perf_counter()
@@ -486,7 +496,7 @@ class NavigationEnv(EnvBase):
         self._path_length = torch.where(mask, torch.zeros_like(self._path_length), self._path_length)
         self._steps = torch.where(mask, torch.zeros_like(self._steps), self._steps)
         self._prev_xy = torch.where(mask[:, None], pose[:, :2], self._prev_xy)
-        sensed = self._sense()
+        sensed = self._sense(None if idx.size == n else idx)
         collision = torch.from_numpy(self._contacts())
         td = self._observe(sensed, pose, vel, collision, dist < self.config.goal_tolerance)
         false = torch.zeros(n, 1, dtype=torch.bool, device=self.device)
@@ -505,11 +515,22 @@ class NavigationEnv(EnvBase):
         d.ctrl[ctrl[:, 1]] = 0.0
         d.ctrl[ctrl[:, 2]] = vw[:, 1]
         robot_xy = self._prev_xy if cfg.pedestrians_react_to_robot else None
+        # pedestrians (torch) advance in a worker thread while MuJoCo steps the robots (the GIL is
+        # released by both); during the action the pedestrian bodies hold their start-of-action
+        # poses, the contact check and the sensors see them at their end-of-action poses
         tic = time.perf_counter()
-        self.pedestrian_sim.step(cfg.action_duration, robot_xy=robot_xy)
-        tic = self._tick("pedestrians", tic)
+        if self._ped_pool is not None and self._ped_mocap.size:
+            job = self._ped_pool.submit(self._pedestrian_step, torch.get_num_threads(), robot_xy)
+            self._mj.mj_step(self.mj_model, d, self._nstep)
+            tic = self._tick("physics", tic)
+            job.result()
+            tic = self._tick("pedestrians", tic)
+        else:
+            self._mj.mj_step(self.mj_model, d, self._nstep)
+            tic = self._tick("physics", tic)
+            self.pedestrian_sim.step(cfg.action_duration, robot_xy=robot_xy)
+            tic = self._tick("pedestrians", tic)
         self._place_pedestrians()
-        self._mj.mj_step(self.mj_model, d, self._nstep)
         self._refresh()
         self._tick("physics", tic)
 
@@ -545,6 +566,10 @@ class NavigationEnv(EnvBase):
         caster = getattr(self, "_caster", None)
         if caster is not None:
             caster.close()
+        pool = getattr(self, "_ped_pool", None)
+        if pool is not None:
+            pool.shutdown(wait=True)
+            self._ped_pool = None
         try:
             super().close(raise_if_closed=raise_if_closed)
         except TypeError:  # pragma: no cover - older signature

@@ -156,6 +156,7 @@ def process_depth(
     *,
     generator: torch.Generator | None = None,
     transform: torch.Tensor | None = None,
+    dtype: torch.dtype = torch.float64,
 ) -> DepthReading:
     """Turns ray hit distances into depth readings and points.
 
@@ -166,9 +167,10 @@ def process_depth(
         generator: source of the depth noise (``[N, D]`` normals, only when ``noise_std > 0``).
         transform: camera -> target frame ``[4, 4]`` or ``[N, 4, 4]`` (e.g. -> R); ``None``:
             points in the camera frame. The floor test (:func:`drop_floor`) is the caller's.
+        dtype: floating dtype of the computation and of the returned tensors.
 
     Returns:
-        A :class:`DepthReading` (float64 tensors).
+        A :class:`DepthReading` (tensors of ``dtype``).
 
     Examples:
         >>> import torch
@@ -180,16 +182,16 @@ def process_depth(
     """
     from tentarl.sensors.lidar import _frame_rays
 
-    dist = dist.to(torch.float64)
-    cos = directions.to(torch.float64)[:, 0]
+    dist = dist.to(dtype)
+    cos = directions.to(dtype)[:, 0]
     hit = dist >= 0
     slant = dist.masked_fill(~hit, math.inf)
     if config.noise_std > 0:
-        noise = torch.randn(dist.shape, generator=generator, dtype=torch.float64)
+        noise = torch.randn(dist.shape, generator=generator, dtype=dtype)
         slant = slant + (config.noise_std / cos) * noise  # depth noise along the optical axis
     depth = slant * cos
     valid = hit & (depth >= config.range_min) & (depth <= config.range_max)
-    dirs, trans = _frame_rays(directions, transform)
+    dirs, trans = _frame_rays(directions, transform, dtype)
     points = slant.masked_fill(~valid, 0.0)[..., None] * dirs
     if trans is not None:
         points = points + trans

@@ -129,14 +129,16 @@ class LidarReading:
     true_ranges: torch.Tensor
 
 
-def _frame_rays(directions: torch.Tensor, transform: torch.Tensor | None) -> tuple[torch.Tensor, torch.Tensor | None]:
+def _frame_rays(
+    directions: torch.Tensor, transform: torch.Tensor | None, dtype: torch.dtype = torch.float64
+) -> tuple[torch.Tensor, torch.Tensor | None]:
     """Ray directions rotated into the target frame, and its translation (``None``: none)."""
     dirs = directions.to(torch.float64)
     if transform is None:
-        return dirs, None
+        return dirs.to(dtype), None
     t = transform.to(torch.float64)
     rot = t[..., :3, :3]
-    return dirs @ rot.transpose(-1, -2), t[..., None, :3, 3]
+    return (dirs @ rot.transpose(-1, -2)).to(dtype), t[..., None, :3, 3].to(dtype)
 
 
 def process_lidar(
@@ -146,6 +148,7 @@ def process_lidar(
     *,
     generator: torch.Generator | None = None,
     transform: torch.Tensor | None = None,
+    dtype: torch.dtype = torch.float64,
 ) -> LidarReading:
     """Turns ray hit distances into LiDAR readings (noise, drops, range limits).
 
@@ -157,9 +160,10 @@ def process_lidar(
             ``drop_prob > 0``, ``[N, B]`` uniforms, in that order).
         transform: sensor -> target frame ``[4, 4]`` or ``[N, 4, 4]``; the points are returned
             in the target frame (e.g. R). ``None``: the sensor frame.
+        dtype: floating dtype of the computation and of the returned tensors.
 
     Returns:
-        A :class:`LidarReading` (float64 tensors).
+        A :class:`LidarReading` (tensors of ``dtype``).
 
     Examples:
         >>> import torch
@@ -173,21 +177,21 @@ def process_lidar(
         ...               transform=T).points[0, 0].tolist()
         [1.0, 0.0, 0.2]
     """
-    dist = dist.to(torch.float64)
+    dist = dist.to(dtype)
     hit = (dist >= 0) & (dist <= config.range_max)
     true_ranges = dist.masked_fill(~hit, math.inf)
     if config.noise_std > 0:
-        noise = torch.randn(dist.shape, generator=generator, dtype=torch.float64)
+        noise = torch.randn(dist.shape, generator=generator, dtype=dtype)
         ranges = true_ranges + config.noise_std * noise  # inf stays inf
         ranges.masked_fill_(ranges > config.range_max, math.inf)
     else:
         ranges = true_ranges.clone()
     ranges.masked_fill_(hit & (dist < config.range_min), math.nan)
     if config.drop_prob > 0:
-        drop = torch.rand(dist.shape, generator=generator, dtype=torch.float64) < config.drop_prob
+        drop = torch.rand(dist.shape, generator=generator, dtype=dtype) < config.drop_prob
         ranges.masked_fill_(drop, math.nan)
     valid = torch.isfinite(ranges)
-    dirs, trans = _frame_rays(directions, transform)
+    dirs, trans = _frame_rays(directions, transform, dtype)
     points = ranges.masked_fill(~valid, 0.0)[..., None] * dirs
     if trans is not None:
         points = points + trans

@@ -115,7 +115,7 @@ class RayCaster:
         """``N``."""
         return len(self.scenes)
 
-    def _run(self, batches: Sequence[RayBatch], worlds: range) -> None:
+    def _run(self, batches: Sequence[RayBatch], worlds: Sequence[int]) -> None:
         ray, group = self._ray, self.geomgroup
         for i in worlds:
             m, d = self.scenes[i]
@@ -143,26 +143,35 @@ class RayCaster:
                     d.mocap_quat[:] = mocap_quat[i, :k]
                 kin(m, d)
 
-    def cast(self, batches: Sequence[RayBatch]) -> None:
+    def cast(self, batches: Sequence[RayBatch], *, worlds: Sequence[int] | None = None) -> None:
         """Casts every batch in every world (results land in the batches' buffers).
 
         Args:
             batches: ray batches (origins and directions in each scene's own frame).
+            worlds: cast only in these worlds (the other rows of the buffers read as misses:
+                ``dist = -1``, ``geomid = -1``); ``None``: all.
         """
         if not batches:
             return
         n = self.num_worlds
         if any(b.origins.shape[0] != n for b in batches):
             raise ValueError(f"every ray batch must cover the {n} worlds of the caster")
-        t = min(self.num_threads, n)
+        if worlds is None:
+            todo = list(range(n))
+        else:
+            todo = [int(i) for i in worlds]
+            for b in batches:
+                b.dist.fill(-1.0)
+                b.geomid.fill(-1)
+        t = min(self.num_threads, len(todo))
         if t <= 1 or self._pool is None:
-            self._run(batches, range(n))
+            self._run(batches, todo)
             return
-        bounds = np.linspace(0, n, t + 1).round().astype(int)
+        bounds = np.linspace(0, len(todo), t + 1).round().astype(int)
         futures = [
-            self._pool.submit(self._run, batches, range(bounds[k], bounds[k + 1])) for k in range(1, t)
+            self._pool.submit(self._run, batches, todo[bounds[k] : bounds[k + 1]]) for k in range(1, t)
         ]
-        self._run(batches, range(bounds[0], bounds[1]))
+        self._run(batches, todo[bounds[0] : bounds[1]])
         for f in futures:
             f.result()
 
