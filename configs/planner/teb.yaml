@@ -13,6 +13,8 @@ max_angular_velocity: null  # rad/s; null: the action table's largest |w|
 max_linear_acceleration: null   # m/s^2; null: the robot's drive limit
 max_angular_acceleration: null  # rad/s^2; null: the robot's drive limit
 min_time_step: 0.02         # s, smallest time interval
+collision_distance: 0.3     # m, feasibility check: a band pose this close to a LiDAR point ...
+feasibility_distance: 1.0   # m, ... within this far along the band -> stop and turn to open space
 w_time: 1.0                 # travel time
 w_obstacle: 200.0           # clearance violations
 w_velocity: 20.0            # velocity-limit violations

@@ -22,7 +22,10 @@ sideways by ``homotopy_offsets``, and the previous step's solution, warm-started
 together by Adam with autograd for ``iterations`` steps; the band of least cost wins (the
 warm-started one with a discount, ``selection_hysteresis``, so the robot keeps its side). Its first
 segment gives the command ``(v, w)`` (arc length and turn over ``dT_0``), snapped to the nearest
-row of the action table.
+row of the action table. As in TEB, the chosen band is checked for feasibility over its first
+``feasibility_distance`` metres (no pose closer than ``collision_distance`` to a LiDAR point);
+an infeasible band (e.g. the goal behind a wall) makes the robot stop and turn towards the
+farthest LiDAR return instead.
 
 Examples:
     >>> from tentarl.planners import TEBConfig
@@ -76,6 +79,13 @@ class TEBConfig:
         max_linear_acceleration: (m/s^2); ``None``: the env robot's drive limit.
         max_angular_acceleration: (rad/s^2); ``None``: the env robot's drive limit.
         min_time_step: smallest ``dT`` (s).
+        collision_distance: feasibility check: the best band is infeasible when a pose or
+            segment midpoint within ``feasibility_distance`` of the robot (along the band) is
+            closer than this to a LiDAR point (m); then the robot stops (slowest table row) and
+            turns at half its angular limit towards the farthest LiDAR return (as TEB's
+            recovery). The env fails an
+            episode when a LiDAR range drops below 0.25 m.
+        feasibility_distance: how far along the band the feasibility check looks (m).
         w_time: weight of the travel time.
         w_obstacle: weight of the clearance violations.
         w_velocity: weight of the velocity-limit violations.
@@ -107,6 +117,8 @@ class TEBConfig:
     max_linear_acceleration: float | None = None
     max_angular_acceleration: float | None = None
     min_time_step: float = 0.02
+    collision_distance: float = 0.3
+    feasibility_distance: float = 1.0
     w_time: float = 1.0
     w_obstacle: float = 200.0
     w_velocity: float = 20.0
@@ -122,7 +134,7 @@ class TEBConfig:
             if isinstance(v, bool) or not isinstance(v, int) or v < lo:
                 raise ValueError(f"{p}.{name} must be an int >= {lo}, got {v!r}")
         for name in ("local_goal_distance", "min_obstacle_distance", "learning_rate", "min_time_step",
-                     "selection_hysteresis"):
+                     "selection_hysteresis", "collision_distance", "feasibility_distance"):
             check_positive(p, name, getattr(self, name))
         for name in ("max_linear_velocity", "max_angular_velocity", "max_linear_acceleration",
                      "max_angular_acceleration"):
@@ -145,6 +157,22 @@ def _wrap(a: torch.Tensor) -> torch.Tensor:
 
 def _hinge(x: torch.Tensor) -> torch.Tensor:
     return torch.relu(x).square()
+
+
+def _resample(xy: torch.Tensor, n: int) -> torch.Tensor:
+    """``n`` points evenly spaced by arc length along the polylines ``xy [N, m, 2]`` (ends kept)."""
+    seg = (xy[:, 1:] - xy[:, :-1]).norm(dim=-1)  # [N, m-1]
+    cum = torch.cat([torch.zeros(xy.shape[0], 1, dtype=xy.dtype), seg.cumsum(-1)], -1)  # [N, m]
+    target = torch.linspace(0, 1, n, dtype=xy.dtype)[None] * cum[:, -1:]  # [N, n]
+    hi = torch.searchsorted(cum.contiguous(), target.contiguous(), right=False).clamp(1, xy.shape[1] - 1)
+    lo = hi - 1
+    c_lo, c_hi = cum.gather(1, lo), cum.gather(1, hi)
+    t = ((target - c_lo) / (c_hi - c_lo).clamp_min(1e-9)).clamp(0, 1)[..., None]
+    p_lo = xy.gather(1, lo[..., None].expand(-1, -1, 2))
+    p_hi = xy.gather(1, hi[..., None].expand(-1, -1, 2))
+    out = p_lo + t * (p_hi - p_lo)
+    out[:, 0], out[:, -1] = xy[:, 0], xy[:, -1]
+    return out
 
 
 def nearest_distance(probes: torch.Tensor, points: torch.Tensor) -> torch.Tensor:
@@ -242,6 +270,9 @@ class TEBPlanner(Planner):
         config: the parameters (default :class:`TEBConfig`).
         max_linear_acceleration: the robot's ``a_v`` when the config leaves it ``None``.
         max_angular_acceleration: the robot's ``a_w`` when the config leaves it ``None``.
+        beam_angles: ``[B]`` LiDAR beam angles in R (``env.lidar.angles``), used by the recovery
+            turn to find open space in beams without a return; ``None``: a full circle from
+            straight ahead, counter-clockwise.
 
     Examples:
         >>> import torch
@@ -260,8 +291,10 @@ class TEBPlanner(Planner):
     """
 
     def __init__(self, primitives: MotionPrimitives, *, config: TEBConfig | None = None,
-                 max_linear_acceleration: float = 2.5, max_angular_acceleration: float = 10.0) -> None:
+                 max_linear_acceleration: float = 2.5, max_angular_acceleration: float = 10.0,
+                 beam_angles: torch.Tensor | None = None) -> None:
         config = config or TEBConfig()
+        self.beam_angles = None if beam_angles is None else torch.as_tensor(beam_angles, dtype=torch.float32).cpu()
         if not isinstance(config, TEBConfig):
             raise ValueError(f"config: expected a TEBConfig, got {type(config).__name__}")
         super().__init__(primitives, in_keys=[LIDAR_POINTS, LIDAR_VALID, "robot_pose", "goal", "robot_velocity"])
@@ -278,6 +311,7 @@ class TEBPlanner(Planner):
         self._band_dt: torch.Tensor | None = None  # [N, n-1]
         self._band_valid: torch.Tensor | None = None  # [N]
         self.last_cost: torch.Tensor | None = None
+        self.last_infeasible: torch.Tensor | None = None
 
     @classmethod
     def from_env(cls, env: Any, **overrides: Any) -> TEBPlanner:
@@ -296,6 +330,9 @@ class TEBPlanner(Planner):
         if drive is not None:
             kw = dict(max_linear_acceleration=drive.max_linear_acceleration,
                       max_angular_acceleration=drive.max_angular_acceleration)
+        lidar = getattr(env, "lidar", None)
+        if lidar is not None and getattr(lidar, "angles", None) is not None:
+            kw["beam_angles"] = lidar.angles
         return cls(env.primitives, config=TEBConfig(**overrides), **kw)
 
     def reset(self) -> None:
@@ -336,25 +373,29 @@ class TEBPlanner(Planner):
         return xy, yaw, dt
 
     def _warm_band(self, pose: torch.Tensor, goal: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """The previous best band in the current R, start and end re-pinned (straight line where invalid)."""
+        """The previous best band's path in the current R: poses the robot has passed (behind it)
+        dropped, start re-pinned to the robot and end to the local goal, then resampled evenly
+        by arc length (a straight line for worlds without a band)."""
         c, s = torch.cos(pose[:, 2]), torch.sin(pose[:, 2])
         d = self._band_xy - pose[:, None, :2]
         x = c[:, None] * d[..., 0] + s[:, None] * d[..., 1]
         y = -s[:, None] * d[..., 0] + c[:, None] * d[..., 1]
         xy = torch.stack([x, y], -1)
-        yaw = _wrap(self._band_yaw - pose[:, None, 2])
-        # drop the pose the robot has (about) reached: shift by one, repeat the end
-        xy = torch.cat([xy[:, 1:], goal[:, None]], 1)
-        yaw = torch.cat([yaw[:, 1:], yaw[:, -1:]], 1)
-        dt = torch.cat([self._band_dt[:, 1:], self._band_dt[:, -1:]], 1)
+        # a pose is passed if it and every pose before it lie behind the robot
+        passed = torch.cumprod((x <= 0).to(xy.dtype), dim=1).bool()
+        xy = torch.where(passed[..., None], torch.zeros_like(xy), xy)
         xy[:, 0] = 0.0
-        yaw[:, 0] = 0.0
         xy[:, -1] = goal
         valid = self._band_valid[:, None, None]
-        straight = torch.linspace(0, 1, xy.shape[1], dtype=goal.dtype)[None, :, None] * goal[:, None, :]
+        n_pose = xy.shape[1]
+        straight = torch.linspace(0, 1, n_pose, dtype=goal.dtype)[None, :, None] * goal[:, None, :]
         xy = torch.where(valid, xy, straight)
-        yaw = torch.where(valid[..., 0], yaw, torch.atan2(goal[:, 1], goal[:, 0])[:, None].expand_as(yaw))
-        dt = torch.where(valid[..., 0], dt, torch.full_like(dt, 0.3))
+        xy = _resample(xy, n_pose)
+        seg = xy[:, 1:] - xy[:, :-1]
+        heading = torch.atan2(seg[..., 1], seg[..., 0])
+        yaw = torch.cat([torch.zeros(xy.shape[0], 1, dtype=xy.dtype), heading], 1)
+        dt = (seg.norm(dim=-1) / (0.8 * self.limits[0])).clamp_min(self.config.min_time_step)
+        dt[:, 0] = dt[:, 0] + _wrap(heading[:, 0]).abs() / self.limits[1]
         return xy, yaw, dt
 
     def optimise(self, tensordict: TensorDictBase) -> dict[str, torch.Tensor]:
@@ -417,6 +458,31 @@ class TEBPlanner(Planner):
         v = torch.where(forward, arc, -arc) / dt[:, 0]
         w = turn / dt[:, 0]
         command = torch.stack([v, w], -1)
+        # feasibility check of the band's first part; infeasible: stop and turn to open space
+        c = self.config
+        pts, valid = lidar_points_2d(tensordict, stride=c.beam_stride)
+        pts = pts.to(torch.float32).cpu()
+        probes = torch.cat([xy[:, 1:], 0.5 * (xy[:, 1:] + xy[:, :-1])], 1)  # [N, 2(n-1), 2]
+        along = torch.cat([xy[:, 1:] - xy[:, :-1]], 1).norm(dim=-1).cumsum(-1)  # arc length to pose i+1
+        reach = torch.cat([along, along - 0.5 * (xy[:, 1:] - xy[:, :-1]).norm(dim=-1)], 1)
+        near = nearest_distance(probes, pts)
+        infeasible = ((near < c.collision_distance) & (reach <= c.feasibility_distance)).any(-1)
+        self.last_infeasible = infeasible
+        if bool(infeasible.any()):
+            ranges = torch.where(valid.cpu(), pts.norm(dim=-1), torch.full_like(pts[..., 0], 1e3))
+            bearing = torch.atan2(pts[..., 1], pts[..., 0])
+            # beams without a return are open space too (lidar_points are zero there)
+            num_beams = tensordict.get(LIDAR_POINTS).shape[-2]
+            if self.beam_angles is not None and self.beam_angles.numel() == num_beams:
+                beam_angle = self.beam_angles
+            else:  # a full circle from straight ahead, counter-clockwise (the shipped robots)
+                beam_angle = torch.arange(num_beams, dtype=torch.float32) * (2 * math.pi / max(num_beams, 1))
+            beam_angle = beam_angle[::c.beam_stride].to(torch.float32)
+            bearing = torch.where(valid.cpu(), bearing, _wrap(beam_angle).expand_as(bearing))
+            target = bearing.gather(-1, ranges.argmax(-1, keepdim=True))[:, 0]
+            w_rec = torch.where(target >= 0, 0.5, -0.5) * self.limits[1]
+            recovery = torch.stack([torch.zeros_like(w_rec), w_rec], -1)
+            command = torch.where(infeasible[:, None], recovery, command)
         self.last_commands = command
         self.last_cost = band["cost"]
         # keep the band (world frame) for the warm start
