@@ -122,8 +122,9 @@ def test_step_invariants():
         td.set("done", out["done"])
 
 
-def test_partial_reset_leaves_other_worlds_untouched():
-    env = make_env(map="t2d", num_envs=3, seed=0)
+@pytest.mark.parametrize("robot", ["turtlebot3", "stretch"])
+def test_partial_reset_leaves_other_worlds_untouched(robot):
+    env = make_env(map="t2d", robot=robot, num_envs=3, seed=0)
     td = env.reset()
     for _ in range(4):
         td = env.step(_act(env, td, _fast_straight(env)))["next"]
@@ -145,6 +146,10 @@ def test_partial_reset_leaves_other_worlds_untouched():
         torch.testing.assert_close(after[key][keep], before[key][keep], rtol=0, atol=0, equal_nan=True)
     assert after["metrics", "step_count"][1, 0] == 0 and after["metrics", "path_length"][1, 0] == 0
     assert not torch.equal(after["robot_pose"][1], before["robot_pose"][1])
+    # the reset world's joints are back at their targets and it senses its surroundings
+    q = env.mj_data.qpos[lay.qpos_joints[1]]
+    assert np.allclose(q, [env.robot_model.initial_joint_positions()[j] for j in lay.joint_names])
+    assert after["sensors", "lidar_valid"][1].any()
 
 
 def _rollout(seed, steps=8, n=3):

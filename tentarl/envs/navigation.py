@@ -170,7 +170,6 @@ class NavigationEnv(EnvBase):
             [int((sm.geom_group == GEOM_GROUPS["static"]).sum()) for sm, _ in scenes]
         )
         self._origin_shift = np.concatenate([self.layout.offsets, np.zeros((n, 1))], axis=1)
-        self._offsets = torch.from_numpy(self.layout.offsets)  # [N, 2] float64
         lay = self.layout
         self._qx, self._qy, self._qyaw = (lay.qpos_base[:, k] for k in range(3))
         self._dx, self._dy, self._dyaw = (lay.dof_base[:, k] for k in range(3))
@@ -484,7 +483,7 @@ class NavigationEnv(EnvBase):
             if self.layout.qpos_joints.size:
                 qj = self.layout.qpos_joints[idx]
                 d.qpos[qj.reshape(-1)] = np.tile(self._joint_targets, idx.size)
-                jd = np.array([self.mj_model.jnt_dofadr[self.mj_model.jnt_qposadr.tolist().index(a)] for a in qj.reshape(-1)])
+                jd = self.layout.dof_joints[idx].reshape(-1)
                 d.qvel[jd] = 0.0
                 d.qacc_warmstart[jd] = 0.0
         self.pedestrian_sim.reset(mask, generator=gen)

@@ -199,6 +199,7 @@ class WorldLayout:
         qpos_base: ``[N, 3]`` qpos addresses of ``slide_x, slide_y, yaw``.
         dof_base: ``[N, 3]`` dof addresses of the same joints.
         qpos_joints: ``[N, J]`` qpos addresses of the robot's other joints.
+        dof_joints: ``[N, J]`` dof addresses of the same joints.
         ctrl_drive: ``[N, 3]`` actuator ids of ``drive_forward, drive_lateral, drive_yaw``.
         ctrl_joints: ``[N, J]`` actuator ids of the position actuators named like the joints
             (-1 where a joint has none).
@@ -213,6 +214,7 @@ class WorldLayout:
     qpos_base: np.ndarray
     dof_base: np.ndarray
     qpos_joints: np.ndarray
+    dof_joints: np.ndarray
     ctrl_drive: np.ndarray
     ctrl_joints: np.ndarray
     sites: dict[str, np.ndarray]
@@ -294,6 +296,9 @@ def build_world_model(
     qpos_joints = np.array(
         [[model.joint(f"w{i}_{j}").qposadr[0] for j in joints] for i in range(n)], dtype=np.int64
     ).reshape(n, len(joints))
+    dof_joints = np.array(
+        [[model.joint(f"w{i}_{j}").dofadr[0] for j in joints] for i in range(n)], dtype=np.int64
+    ).reshape(n, len(joints))
     ctrl_drive = np.array([[act_names[f"w{i}_{a}"] for a in DRIVE_ACTUATORS] for i in range(n)])
     ctrl_joints = np.array(
         [[act_names.get(f"w{i}_{j}", -1) for j in joints] for i in range(n)], dtype=np.int64
@@ -326,6 +331,7 @@ def build_world_model(
         qpos_base=qpos_base,
         dof_base=dof_base,
         qpos_joints=qpos_joints,
+        dof_joints=dof_joints,
         ctrl_drive=ctrl_drive,
         ctrl_joints=ctrl_joints,
         sites=sites,
