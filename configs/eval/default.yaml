@@ -19,3 +19,4 @@ output_dir: null             # null: eval/<policy>-seed<seed>
 plots: true                  # bar chart and one episode plot per map
 threads: 1                   # torch threads (the machine may be shared)
 env: {}                      # extra tentarl.make_env options (e.g. {use_depth_camera: false})
+label: null                  # name in tables/charts; null: planner name, recipe or pretrained:NAME

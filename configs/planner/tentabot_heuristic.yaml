@@ -8,3 +8,5 @@ occupancy_mode: radius      # radius (the paper) | box (the authors' code)
 sigma_max: 1.0              # binary voxel occupancy, as the authors
 min_height: 0.05            # points at or below this height (m, in R) are floor
 method: auto                # occupancy-value implementation: auto | dense | sparse
+tau_priority: null          # m, Priority radius (radius mode); null: the robot preset's (0.25, the paper)
+tau_support: null           # m, Support radius; null: the preset's (0.5)

@@ -67,6 +67,8 @@ def run_evaluation(config: Any, *, echo: Any = print) -> dict[str, Any]:
     if config.threads is not None:
         torch.set_num_threads(config.threads)
     source = resolve_policy(config.policy, planner_overrides=config.planner if config.policy in _planners() else None)
+    if config.label is not None:
+        source.name = config.label
     safe = source.name.replace("pretrained:", "pretrained-").replace("/", "_")
     out_dir = Path(config.output_dir or Path("eval") / f"{safe}-seed{config.seed}")
     out_dir.mkdir(parents=True, exist_ok=True)

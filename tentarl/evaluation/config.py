@@ -31,6 +31,8 @@ class EvalConfig:
         threads: torch threads (``None``: leave as is).
         env: extra :func:`tentarl.envs.make_env` options.
         planner: the planner's parameters (used when ``policy`` is a planner).
+        label: the policy's name in tables, files and charts (``None``: the planner name, the
+            recipe name or ``pretrained:NAME``).
 
     Examples:
         >>> from tentarl.evaluation.config import EvalConfig
@@ -52,6 +54,7 @@ class EvalConfig:
     threads: int | None = 1
     env: Mapping[str, Any] = field(default_factory=dict)
     planner: Mapping[str, Any] = field(default_factory=dict)
+    label: str | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.policy, str) or not self.policy:
@@ -74,6 +77,8 @@ class EvalConfig:
             v = getattr(self, name)
             if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
                 raise ValueError(f"{name} must be an int >= 1 or null, got {v!r}")
+        if self.label is not None and (not isinstance(self.label, str) or not self.label):
+            raise ValueError(f"label must be a non-empty string or null, got {self.label!r}")
         if not isinstance(self.plots, bool):
             raise ValueError(f"plots must be true or false, got {self.plots!r}")
         for name in ("env", "planner"):

@@ -159,7 +159,9 @@ def wilson_interval(successes: int, trials: int, *, z: float = _Z95) -> tuple[fl
     denom = 1 + z2 / n
     center = (p + z2 / (2 * n)) / denom
     half = z * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / denom
-    return (max(0.0, center - half), min(1.0, center + half))
+    lo = 0.0 if successes == 0 else max(0.0, center - half)  # exact ends (no rounding residue)
+    hi = 1.0 if successes == trials else min(1.0, center + half)
+    return (lo, hi)
 
 
 def rate(logs: Sequence[EpisodeLog], outcome: str) -> tuple[float, float, float]:

@@ -186,8 +186,8 @@ def plot_rates(rows: Sequence[Mapping[str, Any]], path: str | Path, *, title: st
                 r = by.get((pol, m))
                 v = r[f"{outcome}_rate"] if r else math.nan
                 vals.append(v)
-                lo.append(v - r[f"{outcome}_rate_lo"] if r else 0.0)
-                hi.append(r[f"{outcome}_rate_hi"] - v if r else 0.0)
+                lo.append(max(v - r[f"{outcome}_rate_lo"], 0.0) if r else 0.0)
+                hi.append(max(r[f"{outcome}_rate_hi"] - v, 0.0) if r else 0.0)
             ax.bar(x + (j - (len(policies) - 1) / 2) * width, vals, width, yerr=[lo, hi], capsize=2,
                    label=pol, error_kw={"elinewidth": 0.8})
         ax.set_ylim(0, 1.05)

@@ -49,6 +49,11 @@ class HeuristicConfig:
         sigma_max: voxel saturation count (1: binary occupancy, as the authors).
         min_height: points at or below this height in R are dropped as floor (m; ``None``: keep).
         method: occupancy-value implementation, ``"auto"``, ``"dense"`` or ``"sparse"``.
+        tau_priority: Priority radius of radius mode (m); ``None``: the robot preset's (0.25 m
+            for the Turtlebot3, as the paper). A larger radius keeps the chosen primitives
+            farther from obstacles: the env fails an episode at a LiDAR range of 0.25 m, and
+            the Turtlebot3's corners reach 0.32 m from its centre.
+        tau_support: Support radius of radius mode (m); ``None``: the preset's (0.5 m).
 
     Examples:
         >>> from tentarl.planners import HeuristicConfig
@@ -68,6 +73,8 @@ class HeuristicConfig:
     sigma_max: float = 1.0
     min_height: float | None = 0.05
     method: str = "auto"
+    tau_priority: float | None = None
+    tau_support: float | None = None
 
     def __post_init__(self) -> None:
         p = "tentabot_heuristic"
@@ -81,6 +88,15 @@ class HeuristicConfig:
         check_positive(p, "sigma_max", self.sigma_max)
         if self.method not in ("auto", "dense", "sparse"):
             raise ValueError(f"{p}.method must be 'auto', 'dense' or 'sparse', got {self.method!r}")
+        for name in ("tau_priority", "tau_support"):
+            if getattr(self, name) is not None:
+                check_positive(p, name, getattr(self, name))
+                if self.occupancy_mode != "radius":
+                    raise ValueError(f"{p}.{name} applies to occupancy_mode 'radius' only")
+        if (self.tau_priority is None) != (self.tau_support is None):
+            raise ValueError(f"{p}: give both tau_priority and tau_support or neither (the preset's)")
+        if self.tau_priority is not None and self.tau_priority >= self.tau_support:
+            raise ValueError(f"{p}.tau_priority ({self.tau_priority}) must be below tau_support ({self.tau_support})")
 
     @property
     def uses_depth(self) -> bool:
@@ -130,9 +146,12 @@ class TentabotHeuristicPlanner(Planner):
         super().__init__(primitives, in_keys=[*keys, "robot_pose", "goal"])
         self.config = config
         self.robot = robot
+        radii = {}
+        if config.tau_priority is not None:
+            radii = {"tau_priority": float(config.tau_priority), "tau_support": float(config.tau_support)}
         self.encoder = OccupancyEncoder.from_preset(
             robot, mode=config.occupancy_mode, sensors=config.sensors, min_height=config.min_height,
-            sigma_max=config.sigma_max, method=config.method)
+            sigma_max=config.sigma_max, method=config.method, **radii)
         if self.encoder.num_trajectories != primitives.num_trajectories:
             raise ValueError(
                 f"the {robot!r} preset has {self.encoder.num_trajectories} trajectories but the action table "
