@@ -167,3 +167,18 @@ def test_stretch_head_moves_depth_points():
     gaps = torch.tensor([min(o.distance((x, y)) for o in obstacles) for x, y in p[:, :2].tolist()])
     assert gaps.max() < 1e-3
     assert (p[:, 2] > 0.05).all() and (p[:, 2] < 1.0 + 1e-4).all()  # walls and block are 1 m high
+
+
+def test_skipping_floor_pixels_is_exact():
+    # pixels whose ray reaches the floor height before range_min are not cast; the output must be
+    # the same as casting every pixel
+    env = make_env(map="t2d", num_envs=4, seed=1)
+    env.reset()
+    assert env._depth_cast is not None and 0 < len(env._depth_cast) < env.depth_camera.num_rays
+    fast = env._sense()
+    env._depth_cast = None
+    env._depth_cast_dirs_np = env._depth_dirs_np
+    full = env._sense()
+    assert torch.equal(fast["depth_valid"], full["depth_valid"])
+    assert torch.equal(fast["depth_points"], full["depth_points"])
+    assert full["depth_valid"].any()

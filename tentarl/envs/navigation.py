@@ -193,6 +193,23 @@ class NavigationEnv(EnvBase):
         mounts = self.robot_model.mounts
         self._mounts = mounts
         self._static_T = mounts.transforms() if mounts.is_static else None
+        # Depth pixels that cannot give a valid point (their ray crosses the floor height before
+        # range_min, so any hit is dropped as floor or as too close) are not cast at all. Only for
+        # a rigid mount, where this set is fixed; on a flat floor the base does not tilt.
+        self._depth_cast = None
+        if self.depth_camera is not None and self._static_T is not None:
+            cam = self._static_T[self.depth_camera.site][0].to(torch.float64)
+            dirs_r = self._depth_dirs @ cam[:3, :3].T
+            h = float(cam[2, 3]) - self.depth_camera.floor_z
+            # depth (along the optical axis) at which the ray reaches the floor height
+            falls = dirs_r[:, 2] < 0
+            reach = torch.where(falls, h / (-dirs_r[:, 2]).clamp(min=1e-12), torch.inf) * self._depth_dirs[:, 0]
+            keep = reach >= self.depth_camera.range_min
+            if not bool(keep.all()):
+                self._depth_cast = keep.nonzero().view(-1).numpy()
+        self._depth_cast_dirs_np = (
+            self._depth_dirs_np if self._depth_cast is None else np.ascontiguousarray(self._depth_dirs_np[self._depth_cast])
+        )
         self._mount_joint_cols = [lay.joint_names.index(j) for j in mounts.joint_names]
 
         # ---- pedestrians
@@ -352,7 +369,7 @@ class NavigationEnv(EnvBase):
             di = self._depth_site
             depth = RayBatch(
                 origins=site_pos[di] - self._origin_shift,
-                directions=np.matmul(self._depth_dirs_np, site_mat[di].transpose(0, 2, 1)),
+                directions=np.matmul(self._depth_cast_dirs_np, site_mat[di].transpose(0, 2, 1)),
                 cutoff=self.depth_camera.cutoff,
             )
             batches.append(depth)
@@ -384,7 +401,7 @@ class NavigationEnv(EnvBase):
         dcount = self.depth_camera.num_rays if self.depth_camera is not None else 0
         if self._use_depth:
             dr = process_depth(
-                torch.from_numpy(depth.dist), self._depth_dirs, self.depth_camera, generator=gen,
+                self._depth_distances(depth.dist), self._depth_dirs, self.depth_camera, generator=gen,
                 transform=transforms[self.depth_camera.site], dtype=torch.float32,
             )
             pts, valid = drop_floor(dr.points, dr.valid, floor_z=self.depth_camera.floor_z)
@@ -393,6 +410,14 @@ class NavigationEnv(EnvBase):
             out["depth_points"] = torch.zeros(n, dcount, 3, dtype=torch.float32)
             out["depth_valid"] = torch.zeros(n, dcount, dtype=torch.bool)
         return out
+
+    def _depth_distances(self, dist: np.ndarray) -> torch.Tensor:
+        # scatter the cast pixels back into the full image (the others read as misses)
+        if self._depth_cast is None:
+            return torch.from_numpy(dist)
+        full = np.full((dist.shape[0], self.depth_camera.num_rays), -1.0)
+        full[:, self._depth_cast] = dist
+        return torch.from_numpy(full)
 
     def _observe(self, sensed: dict[str, torch.Tensor], pose: torch.Tensor, vel: torch.Tensor,
                  collision: torch.Tensor, goal_reached: torch.Tensor) -> TensorDict:
