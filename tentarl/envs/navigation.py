@@ -62,7 +62,7 @@ from torchrl.envs import EnvBase
 
 from tentarl.envs.config import EnvConfig, load_env_config
 from tentarl.primitives import MotionPrimitives
-from tentarl.sensors.depth import depth_directions, drop_floor, process_depth
+from tentarl.sensors.depth import depth_directions, process_depth
 from tentarl.sensors.lidar import lidar_directions, process_lidar
 from tentarl.sensors.raycast import RayBatch, RayCaster
 from tentarl.sim.maps import MapSpec
@@ -402,10 +402,10 @@ class NavigationEnv(EnvBase):
         if self._use_depth:
             dr = process_depth(
                 self._depth_distances(depth.dist), self._depth_dirs, self.depth_camera, generator=gen,
-                transform=transforms[self.depth_camera.site], dtype=torch.float32,
+                transform=transforms[self.depth_camera.site], floor_z=self.depth_camera.floor_z,
+                dtype=torch.float32,
             )
-            pts, valid = drop_floor(dr.points, dr.valid, floor_z=self.depth_camera.floor_z)
-            out["depth_points"], out["depth_valid"] = pts, valid
+            out["depth_points"], out["depth_valid"] = dr.points, dr.valid
         else:
             out["depth_points"] = torch.zeros(n, dcount, 3, dtype=torch.float32)
             out["depth_valid"] = torch.zeros(n, dcount, dtype=torch.bool)

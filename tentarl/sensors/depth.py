@@ -137,9 +137,8 @@ class DepthReading:
 
     Attributes:
         depth: depth along the optical axis ``[N, D]`` (m), ``+inf`` where nothing was hit.
-        valid: ``[N, D]`` bool: a hit with depth in ``[range_min, range_max]`` (the floor test
-            needs the robot-frame points and is applied by the caller, see
-            :func:`drop_floor`).
+        valid: ``[N, D]`` bool: a hit with depth in ``[range_min, range_max]`` (and above
+            ``floor_z`` when :func:`process_depth` was given it).
         points: hit points ``[N, D, 3]`` in the camera frame, or the frame of the ``transform``
             given to :func:`process_depth` (zeros where not valid).
     """
@@ -156,6 +155,7 @@ def process_depth(
     *,
     generator: torch.Generator | None = None,
     transform: torch.Tensor | None = None,
+    floor_z: float | None = None,
     dtype: torch.dtype = torch.float64,
 ) -> DepthReading:
     """Turns ray hit distances into depth readings and points.
@@ -166,7 +166,9 @@ def process_depth(
         config: the camera settings.
         generator: source of the depth noise (``[N, D]`` normals, only when ``noise_std > 0``).
         transform: camera -> target frame ``[4, 4]`` or ``[N, 4, 4]`` (e.g. -> R); ``None``:
-            points in the camera frame. The floor test (:func:`drop_floor`) is the caller's.
+            points in the camera frame.
+        floor_z: when given, points at or below this height in the target frame are not
+            valid (the floor test of :func:`drop_floor`, fused).
         dtype: floating dtype of the computation and of the returned tensors.
 
     Returns:
@@ -192,10 +194,15 @@ def process_depth(
     depth = slant * cos
     valid = hit & (depth >= config.range_min) & (depth <= config.range_max)
     dirs, trans = _frame_rays(directions, transform, dtype)
-    points = slant.masked_fill(~valid, 0.0)[..., None] * dirs
-    if trans is not None:
-        points = points + trans
-    points.masked_fill_(~valid[..., None], 0.0)
+    r = slant.masked_fill(~valid, 0.0)
+    if floor_z is not None:
+        z = r * dirs[..., 2] + (trans[..., 2] if trans is not None else 0.0)
+        valid = valid & (z > floor_z)
+        r = r.masked_fill(~valid, 0.0)
+    if trans is None:
+        points = r[..., None] * dirs
+    else:
+        points = torch.addcmul(valid[..., None] * trans, r[..., None], dirs)
     return DepthReading(depth=depth, valid=valid, points=points)
 
 

@@ -192,8 +192,6 @@ def process_lidar(
         ranges.masked_fill_(drop, math.nan)
     valid = torch.isfinite(ranges)
     dirs, trans = _frame_rays(directions, transform, dtype)
-    points = ranges.masked_fill(~valid, 0.0)[..., None] * dirs
-    if trans is not None:
-        points = points + trans
-    points.masked_fill_(~valid[..., None], 0.0)
+    r = ranges.masked_fill(~valid, 0.0)[..., None]
+    points = r * dirs if trans is None else torch.addcmul(valid[..., None] * trans, r, dirs)
     return LidarReading(ranges=ranges, valid=valid, points=points, true_ranges=true_ranges)
