@@ -316,3 +316,37 @@ def test_random_starts_differ_across_worlds():
     start_left = td["robot_pose"][:, 0] < 0
     goal_left = td["goal"][:, 0] < 0
     assert torch.equal(start_left, ~goal_left)
+
+
+@pytest.mark.cuda
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")
+def test_outputs_on_cuda_device():
+    env = make_env(map="t2d", num_envs=2, seed=0, device="cuda")
+    check_env_specs(env, seed=0)
+    td = env.rollout(3, break_when_any_done=False)
+    assert td["next", "sensors", "depth_points"].device.type == "cuda"
+    assert td["next", "reward"].device.type == "cuda"
+
+
+def test_pedestrian_walking_into_robot_is_a_collision():
+    from tentarl.sim.maps import PedestrianGroup
+
+    # a pedestrian walks along y = 0 towards the (almost) standing robot; only a real contact
+    # can end the episode (failure_distance 0)
+    walker = PedestrianGroup(name="walker", start=(1.5, 0.0), waypoints=((-4.0, 0.0),), waypoint_radius=0.3,
+                             speed_mean=0.4, speed_std=0.0)
+    spec = corridor(wall_x=4.0, pedestrians=(walker,))
+    env = make_env(map=spec, num_envs=1, seed=0, failure_distance=0.0, use_depth_camera=False)
+    td = env.reset()
+    assert not td["metrics", "collision"].item()
+    for _ in range(40):
+        out = env.step(_act(env, td, env.primitives.rest_action_index))["next"]
+        if out["done"].item():
+            break
+        td = out
+    assert out["metrics", "collision"].item() and out["terminated"].item()
+    assert out["reward"].item() == -5.0
+    # the boxes touch: pedestrian centre about 0.15 m in front of the body box (x up to 0.25)
+    gap = out["pedestrians"][0, 0, 0].item() - out["robot_pose"][0, 0].item()
+    assert 0.25 < gap < 0.45
+    assert out["metrics", "closest_pedestrian"].item() == pytest.approx(gap, abs=0.02)
