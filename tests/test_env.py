@@ -33,8 +33,16 @@ def test_check_env_specs_every_map_turtlebot3(name):
     assert env.maps[0].name == name
 
 
-@pytest.mark.parametrize("name", list_maps())
+_STRETCH_FAST = ("t0s", "t2d", "m4", "testing_lvl_7")
+
+
+@pytest.mark.parametrize(
+    "name",
+    [n if n in _STRETCH_FAST else pytest.param(n, marks=pytest.mark.slow) for n in list_maps()],
+)
 def test_check_env_specs_every_map_stretch(name):
+    # specs do not depend on the map beyond the pedestrian count: a fast subset by default,
+    # every map with -m slow
     env = make_env(map=name, robot="stretch", num_envs=1, seed=0, num_threads=1)
     check_env_specs(env, seed=0)
 

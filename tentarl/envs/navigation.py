@@ -49,6 +49,7 @@ Examples:
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -73,6 +74,12 @@ __all__ = ["NavigationEnv"]
 
 _PED_Z = 0.0  # pedestrian body origin height (its box sits on the floor)
 _PARK_Z = -50.0
+
+
+@functools.lru_cache(maxsize=None)
+def _primitives(preset: str) -> MotionPrimitives:
+    # integrating the table takes ~0.1-1 s; the (frozen) result is shared by all envs
+    return MotionPrimitives.from_preset(preset)
 
 
 def _bool_spec(shape, device) -> Categorical:
@@ -140,7 +147,7 @@ class NavigationEnv(EnvBase):
         self.num_envs = n
         self.robot_model = load_robot(robot)
         self.robot = self.robot_model.preset
-        self.primitives = MotionPrimitives.from_preset(self.robot.name)
+        self.primitives = _primitives(self.robot.name)
         self.lidar = self.robot_model.config.lidar
         self.depth_camera = self.robot_model.config.depth_camera
         self._use_depth = self.depth_camera is not None and self.config.use_depth_camera
