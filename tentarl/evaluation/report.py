@@ -33,7 +33,7 @@ from typing import Any
 from tentarl.evaluation.metrics import EpisodeLog
 
 __all__ = ["COLUMNS", "format_table", "markdown_table", "write_csv", "read_csv", "write_json", "plot_rates",
-           "plot_episodes", "main"]
+           "plot_episodes", "plot_episode_grid", "load_episode_logs", "main"]
 
 #: CSV columns, in order
 COLUMNS = (
@@ -136,6 +136,34 @@ def read_csv(path: str | Path) -> list[dict[str, Any]]:
     return out
 
 
+def load_episode_logs(path: str | Path) -> dict[str, list[EpisodeLog]]:
+    """Reads the ``episodes.json`` of a ``tentarl-eval`` run back into :class:`EpisodeLog` lists per map.
+
+    Examples:
+        >>> import tempfile, pathlib
+        >>> from tentarl.evaluation.metrics import EpisodeLog
+        >>> from tentarl.evaluation.report import load_episode_logs, write_json
+        >>> log = EpisodeLog(outcome="success", steps=1, dt=0.15, path_length=0.1, shortest_path=0.1,
+        ...                  pedestrian_distance=(float("inf"),), map="t0s", positions=((0.0, 0.0), (0.1, 0.0)))
+        >>> p = write_json({"t0s": [log.to_dict()]}, pathlib.Path(tempfile.mkdtemp()) / "episodes.json")
+        >>> load_episode_logs(p)["t0s"][0] == log
+        True
+    """
+    if not Path(path).is_file():
+        raise ValueError(f"episodes file {str(path)!r} does not exist")
+    data = json.loads(Path(path).read_text())
+    out: dict[str, list[EpisodeLog]] = {}
+    for name, episodes in data.items():
+        out[name] = [EpisodeLog(
+            outcome=e["outcome"], steps=e["steps"], dt=e["dt"], path_length=e["path_length"],
+            shortest_path=e["shortest_path"], map=e.get("map", name), episode=e.get("episode", 0),
+            pedestrian_distance=tuple(math.inf if d is None else d for d in e.get("pedestrian_distance", [])),
+            positions=tuple(tuple(p) for p in e.get("positions", [])),
+            goal=tuple(e["goal"]) if e.get("goal") is not None else None,
+        ) for e in episodes]
+    return out
+
+
 def write_json(data: Any, path: str | Path) -> Path:
     """Writes ``data`` as JSON (NaN and inf as null); returns the path."""
 
@@ -206,6 +234,37 @@ def plot_rates(rows: Sequence[Mapping[str, Any]], path: str | Path, *, title: st
     return path
 
 
+def _episode_view(spec: Any, logs: Sequence[EpisodeLog]):
+    from tentarl.render import scenario_view
+
+    try:
+        view = scenario_view(spec)
+    except (ValueError, IndexError):
+        return None
+    xs = [p[0] for e in logs for p in e.positions]
+    ys = [p[1] for e in logs for p in e.positions]
+    if xs:  # widen the view to every driven path
+        (x0, x1), (y0, y1) = view
+        view = ((min(x0, min(xs) - 0.5), max(x1, max(xs) + 0.5)), (min(y0, min(ys) - 0.5), max(y1, max(ys) + 0.5)))
+    return view
+
+
+def _draw_episodes(ax: Any, logs: Sequence[EpisodeLog], *, legend: bool = True) -> dict[str, int]:
+    counts = {o: sum(e.outcome == o for e in logs) for o in _OUTCOME_COLORS}
+    for e in logs:
+        if not e.positions:
+            continue
+        px = [p[0] for p in e.positions]
+        py = [p[1] for p in e.positions]
+        color = _OUTCOME_COLORS[e.outcome]
+        ax.plot(px, py, "-", color=color, lw=1.0, alpha=0.75, zorder=6)
+        ax.plot(px[-1:], py[-1:], "x" if e.outcome != "success" else "o", color=color, ms=4, zorder=7)
+    if legend:
+        handles = [ax.plot([], [], "-", color=c, label=f"{o} ({counts[o]})")[0] for o, c in _OUTCOME_COLORS.items()]
+        ax.legend(handles=handles, fontsize=7, loc="best")
+    return counts
+
+
 def plot_episodes(spec: Any, logs: Sequence[EpisodeLog], path: str | Path, *, title: str | None = None) -> Path:
     """Top-down plot of every episode's path on map ``spec``, coloured by outcome.
 
@@ -219,33 +278,59 @@ def plot_episodes(spec: Any, logs: Sequence[EpisodeLog], path: str | Path, *, ti
         >>> plot_episodes(load_map("t0s"), [log], pathlib.Path(tempfile.mkdtemp()) / "t0s.png").suffix
         '.png'
     """
-    from tentarl.render import render_map, save_png, scenario_view
+    from tentarl.render import render_map, save_png
 
-    view = None
-    try:
-        view = scenario_view(spec)
-    except (ValueError, IndexError):
-        view = None
-    # widen the view to every driven path
-    xs = [p[0] for e in logs for p in e.positions]
-    ys = [p[1] for e in logs for p in e.positions]
-    if view is not None and xs:
-        (x0, x1), (y0, y1) = view
-        view = ((min(x0, min(xs) - 0.5), max(x1, max(xs) + 0.5)), (min(y0, min(ys) - 0.5), max(y1, max(ys) + 0.5)))
     counts = {o: sum(e.outcome == o for e in logs) for o in _OUTCOME_COLORS}
     head = title or f"{spec.name}: " + ", ".join(f"{k} {v}" for k, v in counts.items())
-    ax = render_map(spec, view=view, title=head, show_routes=True)
-    for e in logs:
-        if len(e.positions) < 1:
-            continue
-        px = [p[0] for p in e.positions]
-        py = [p[1] for p in e.positions]
-        color = _OUTCOME_COLORS[e.outcome]
-        ax.plot(px, py, "-", color=color, lw=1.0, alpha=0.75, zorder=6)
-        ax.plot(px[-1:], py[-1:], "x" if e.outcome != "success" else "o", color=color, ms=4, zorder=7)
-    handles = [ax.plot([], [], "-", color=c, label=f"{o} ({counts[o]})")[0] for o, c in _OUTCOME_COLORS.items()]
-    ax.legend(handles=handles, fontsize=7, loc="best")
+    ax = render_map(spec, view=_episode_view(spec, logs), title=head, show_routes=True)
+    _draw_episodes(ax, logs)
     return save_png(ax, path)
+
+
+def plot_episode_grid(
+    specs: Sequence[Any],
+    logs: Mapping[str, Mapping[str, Sequence[EpisodeLog]]],
+    path: str | Path,
+    *,
+    panel_size: float = 2.6,
+) -> Path:
+    """One panel per (policy, map): rows are the policies of ``logs[policy][map_name]``, columns the maps.
+
+    Examples:
+        >>> import tempfile, pathlib
+        >>> from tentarl.evaluation.metrics import EpisodeLog
+        >>> from tentarl.evaluation.report import plot_episode_grid
+        >>> from tentarl.sim.maps import load_map
+        >>> log = EpisodeLog(outcome="timeout", steps=1, dt=0.15, path_length=0.1, shortest_path=1.0,
+        ...                  positions=((0.0, 0.0), (0.1, 0.0)))
+        >>> p = plot_episode_grid([load_map("t0s")], {"dwa": {"t0s": [log]}}, pathlib.Path(tempfile.mkdtemp()) / "g.png")
+        >>> p.stat().st_size > 5000
+        True
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from tentarl.render import render_map
+
+    policies = list(logs)
+    fig = Figure(figsize=(panel_size * len(specs), panel_size * len(policies) + 0.3), dpi=100)
+    FigureCanvasAgg(fig)
+    for i, pol in enumerate(policies):
+        for j, spec in enumerate(specs):
+            ax = fig.add_subplot(len(policies), len(specs), i * len(specs) + j + 1)
+            episodes = logs[pol].get(spec.name, [])
+            counts = {o: sum(e.outcome == o for e in episodes) for o in _OUTCOME_COLORS}
+            title = f"{pol}\n{spec.name}: " + "/".join(str(counts[o]) for o in _OUTCOME_COLORS)
+            render_map(spec, ax=ax, view=_episode_view(spec, episodes), title=title, show_routes=True)
+            _draw_episodes(ax, episodes, legend=False)
+            ax.title.set_fontsize(7)
+            ax.tick_params(labelsize=5)
+    fig.suptitle("paths by outcome: success (green) / collision (red) / timeout (orange)", fontsize=9)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    return path
 
 
 def main(argv: Sequence[str] | None = None) -> int:
