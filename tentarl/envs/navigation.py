@@ -384,19 +384,22 @@ class NavigationEnv(EnvBase):
         self._caster.cast(batches, worlds=worlds)
         self._tick("ray_casts", tic)
 
+        # only the sensed rows are post-processed; the others stay zero / no return
+        rows = slice(None) if worlds is None else torch.from_numpy(np.asarray(worlds, dtype=np.int64))
+
         # sensor -> R transforms from the kinematic chain
         if self._static_T is not None:
             transforms = self._static_T
         else:
             q = torch.from_numpy(d.qpos[self.layout.qpos_joints])[:, self._mount_joint_cols]
-            transforms = self._mounts.transforms(q)
+            transforms = self._mounts.transforms(q[rows])
         gen = self._generator
         reading = process_lidar(
-            torch.from_numpy(lidar.dist), self._lidar_dirs, self.lidar, generator=gen,
+            torch.from_numpy(lidar.dist)[rows], self._lidar_dirs, self.lidar, generator=gen,
             transform=transforms[self.lidar.site], dtype=torch.float32,
         )
-        gid = torch.from_numpy(lidar.geomid)
-        static_hit = (gid >= 0) & (gid < self._num_static[:, None])
+        gid = torch.from_numpy(lidar.geomid)[rows]
+        static_hit = (gid >= 0) & (gid < self._num_static[rows, None])
         closest_obs = torch.where(static_hit, reading.true_ranges, math.inf).amin(dim=-1)
         out = {
             "lidar_ranges": reading.ranges,
@@ -406,16 +409,23 @@ class NavigationEnv(EnvBase):
             "closest_obstacle": closest_obs,
         }
         dcount = self.depth_camera.num_rays if self.depth_camera is not None else 0
+        m = n if worlds is None else len(worlds)
         if self._use_depth:
             dr = process_depth(
-                self._depth_distances(depth.dist), self._depth_dirs, self.depth_camera, generator=gen,
-                transform=transforms[self.depth_camera.site], floor_z=self.depth_camera.floor_z,
-                dtype=torch.float32,
+                self._depth_distances(depth.dist)[rows], self._depth_dirs, self.depth_camera,
+                generator=gen, transform=transforms[self.depth_camera.site],
+                floor_z=self.depth_camera.floor_z, dtype=torch.float32,
             )
             out["depth_points"], out["depth_valid"] = dr.points, dr.valid
         else:
-            out["depth_points"] = torch.zeros(n, dcount, 3, dtype=torch.float32)
-            out["depth_valid"] = torch.zeros(n, dcount, dtype=torch.bool)
+            out["depth_points"] = torch.zeros(m, dcount, 3, dtype=torch.float32)
+            out["depth_valid"] = torch.zeros(m, dcount, dtype=torch.bool)
+        if worlds is not None:
+            for key, val in out.items():
+                fill = math.inf if key in ("lidar_ranges", "closest_any", "closest_obstacle") else 0
+                full = torch.full((n,) + val.shape[1:], fill, dtype=val.dtype)
+                full[rows] = val
+                out[key] = full
         return out
 
     def _depth_distances(self, dist: np.ndarray) -> torch.Tensor:
