@@ -53,6 +53,11 @@ __all__ = ["PedestrianSimulator"]
 _FAR = 1.0e6
 
 
+# Obstacle-field tables per (map, resolution, dtype, device, agent radius, sigma): a map's table
+# costs seconds to tabulate and is the same for every environment built on it.
+_FIELD_CACHE: dict[tuple, tuple[float, float, int, int, torch.Tensor]] = {}
+
+
 class PedestrianSimulator:
     """Pedestrians of ``N`` worlds, padded to ``P = max`` pedestrians per world.
 
@@ -247,34 +252,11 @@ class PedestrianSimulator:
         meta = torch.zeros(len(maps), 5, **kw)  # x0, y0, W, H, offset
         offset = 0
         for m, i in first.items():
-            (xlo, xhi), (ylo, yhi) = m.bounds
-            x0, y0 = xlo - 0.5, ylo - 0.5
-            w = int(math.ceil((xhi - xlo + 1.0) / res)) + 1
-            h = int(math.ceil((yhi - ylo + 1.0) / res)) + 1
-            # the nearest obstacle only matters within reach of the force: each obstacle is
-            # evaluated on the cells within its footprint plus `reach` and merged by a running min
-            reach = self.agent_radius + 12.0 * self.obstacle_sigma
-            table = torch.empty(h, w, 3, **kw)
-            table[..., 0] = reach
-            table[..., 1:] = 0.0
-            obs_all = self._obs_params()
-            for k, o in enumerate(m.walls + m.obstacles):
-                (bx0, bx1), (by0, by1) = o.footprint_bounds()
-                i0 = max(int(math.floor((bx0 - reach - x0) / res)), 0)
-                i1 = min(int(math.ceil((bx1 + reach - x0) / res)) + 1, w)
-                j0 = max(int(math.floor((by0 - reach - y0) / res)), 0)
-                j1 = min(int(math.ceil((by1 + reach - y0) / res)) + 1, h)
-                if i0 >= i1 or j0 >= j1:
-                    continue
-                gx = x0 + res * torch.arange(i0, i1, **kw)
-                gy = y0 + res * torch.arange(j0, j1, **kw)
-                yy, xx = torch.meshgrid(gy, gx, indexing="ij")
-                obs = tuple(t[i : i + 1, :, k : k + 1] for t in obs_all)
-                sd, nx, ny = self._obstacle_field(xx.reshape(1, -1), yy.reshape(1, -1), obs)
-                new = torch.stack([sd[0], nx[0], ny[0]], dim=-1).reshape(j1 - j0, i1 - i0, 3)
-                cur = table[j0:j1, i0:i1]
-                table[j0:j1, i0:i1] = torch.where((new[..., 0] < cur[..., 0])[..., None], new, cur)
-            tables.append(table.reshape(-1, 3))
+            key = (m, res, self.dtype, str(self.device), self.agent_radius, self.obstacle_sigma)
+            if key not in _FIELD_CACHE:
+                _FIELD_CACHE[key] = self._field_table(m, i, res)
+            x0, y0, w, h, table = _FIELD_CACHE[key]
+            tables.append(table)
             base[m] = (x0, y0, w, h, offset)
             offset += w * h
         for i, m in enumerate(maps):
@@ -285,6 +267,45 @@ class PedestrianSimulator:
         self._g_wmax, self._g_hmax = meta[:, 2:3] - 1.0001, meta[:, 3:4] - 1.0001
         self._g_off = meta[:, 4:5].long()
         self._g_inv = 1.0 / res
+
+    def _field_table(self, m: MapSpec, i: int, res: float) -> tuple[float, float, int, int, torch.Tensor]:
+        """(x0, y0, W, H, table [H * W, 3]) of map ``m`` (world ``i``'s obstacle tensors).
+
+        A map without pedestrians never queries its field: it gets a 2 x 2 table of "far".
+        """
+        kw = {"dtype": self.dtype, "device": self.device}
+        (xlo, xhi), (ylo, yhi) = m.bounds
+        x0, y0 = xlo - 0.5, ylo - 0.5
+        reach = self.agent_radius + 12.0 * self.obstacle_sigma
+        if m.num_pedestrians == 0:
+            table = torch.zeros(2, 2, 3, **kw)
+            table[..., 0] = reach
+            return x0, y0, 2, 2, table.reshape(-1, 3)
+        w = int(math.ceil((xhi - xlo + 1.0) / res)) + 1
+        h = int(math.ceil((yhi - ylo + 1.0) / res)) + 1
+        # the nearest obstacle only matters within reach of the force: each obstacle is
+        # evaluated on the cells within its footprint plus `reach` and merged by a running min
+        table = torch.empty(h, w, 3, **kw)
+        table[..., 0] = reach
+        table[..., 1:] = 0.0
+        obs_all = self._obs_params()
+        for k, o in enumerate(m.walls + m.obstacles):
+            (bx0, bx1), (by0, by1) = o.footprint_bounds()
+            i0 = max(int(math.floor((bx0 - reach - x0) / res)), 0)
+            i1 = min(int(math.ceil((bx1 + reach - x0) / res)) + 1, w)
+            j0 = max(int(math.floor((by0 - reach - y0) / res)), 0)
+            j1 = min(int(math.ceil((by1 + reach - y0) / res)) + 1, h)
+            if i0 >= i1 or j0 >= j1:
+                continue
+            gx = x0 + res * torch.arange(i0, i1, **kw)
+            gy = y0 + res * torch.arange(j0, j1, **kw)
+            yy, xx = torch.meshgrid(gy, gx, indexing="ij")
+            obs = tuple(t[i : i + 1, :, k : k + 1] for t in obs_all)
+            sd, nx, ny = self._obstacle_field(xx.reshape(1, -1), yy.reshape(1, -1), obs)
+            new = torch.stack([sd[0], nx[0], ny[0]], dim=-1).reshape(j1 - j0, i1 - i0, 3)
+            cur = table[j0:j1, i0:i1]
+            table[j0:j1, i0:i1] = torch.where((new[..., 0] < cur[..., 0])[..., None], new, cur)
+        return x0, y0, w, h, table.reshape(-1, 3)
 
     def _grid_field(self, x: torch.Tensor, y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """Bilinear lookup of the tabulated field at ``[N, M]`` points."""
