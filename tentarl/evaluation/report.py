@@ -223,8 +223,9 @@ def plot_rates(rows: Sequence[Mapping[str, Any]], path: str | Path, *, title: st
         ax.set_xticks(x)
         ax.set_xticklabels(maps if k == 2 else [""] * len(maps))
         ax.grid(axis="y", alpha=0.3)
+        if k == 2:  # timeouts are usually rare: room for the legend
+            ax.legend(fontsize=8, ncol=min(len(policies), 3), loc="upper right")
         if k == 0:
-            ax.legend(fontsize=8, ncol=min(len(policies), 4), loc="upper right")
             n = sorted({int(r.get("episodes", 0)) for r in rows if r.get("episodes")})
             ax.set_title(title or f"outcomes per map ({'/'.join(map(str, n))} episodes; 95% Wilson intervals)")
     fig.tight_layout()
