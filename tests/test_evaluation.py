@@ -227,3 +227,18 @@ def test_checkpoint_of_the_training_format_evaluates(tmp_path):
             source.make_policy(env)
         finally:
             env.close()
+
+
+def test_geodesic_shortest_path_goes_around_a_wall():
+    from tentarl.evaluation.geodesic import shortest_path_lengths
+    from tentarl.sim.maps import BoxObstacle, MapSpec, Region
+
+    wall = BoxObstacle(name="w", center=(0.0, -0.5), size=(0.2, 3.0, 1.0))  # y in [-2, 1]
+    spec = MapSpec(name="gap", bounds=((-2, 2), (-2, 2)), obstacles=(wall,),
+                   start_regions=(Region(x=(-1, -1), y=(0, 0)), Region(x=(1, 1), y=(0, 0))))
+    # by hand: (-1, 0) -> (-0.3, 1.2) -> (0.3, 1.2) -> (1, 0), 0.2 m inflation around the wall
+    by_hand = 2 * math.hypot(0.7, 1.2) + 0.6
+    lengths = shortest_path_lengths(spec, [(-1, 0), (-1, -1.5)], [(1, 0), (-1, 1.5)])
+    assert lengths[0] == pytest.approx(by_hand, rel=0.03)
+    assert lengths[1] == pytest.approx(3.0, rel=0.03)  # free straight line: (about) the distance
+    assert lengths[1] >= 3.0

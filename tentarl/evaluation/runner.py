@@ -40,6 +40,8 @@ def run_episodes(
     map_name: str = "",
     max_steps: int | None = None,
     progress: Callable[[int, int], None] | None = None,
+    spl_reference: str = "geodesic",
+    spl_inflation: float = 0.2,
 ) -> list[EpisodeLog]:
     """One episode per world of ``env`` with ``policy``; returns their logs (world order).
 
@@ -51,6 +53,10 @@ def run_episodes(
         max_steps: stop after this many steps (episodes still running are timeouts); default:
             the env's ``max_steps``.
         progress: called as ``progress(step, worlds_finished)`` after every step.
+        spl_reference: the shortest path of SPL: ``"geodesic"`` (the free path around the map's
+            walls and ground obstacles, :mod:`tentarl.evaluation.geodesic`) or ``"straight"``
+            (the start-goal distance); the goal tolerance is subtracted from either.
+        spl_inflation: obstacle inflation of the geodesic (m; the robot's half-width).
 
     Examples:
         >>> from tentarl.envs import make_env
@@ -111,12 +117,26 @@ def run_episodes(
             if not bool(active.any()):
                 break
             td = step_mdp(td)
+    if spl_reference == "geodesic":
+        from tentarl.evaluation.geodesic import shortest_path_lengths
+
+        specs = base.maps
+        reference = [0.0] * n
+        for spec in {id(m): m for m in specs}.values():  # one raster per distinct map
+            worlds = [i for i in range(n) if specs[i] is spec]
+            lengths = shortest_path_lengths(spec, pose[worlds, :2].numpy(), goal[worlds].numpy(),
+                                            inflation=spl_inflation)
+            for i, length in zip(worlds, lengths.tolist()):
+                reference[i] = length
+    elif spl_reference == "straight":
+        reference = [float((goal[i] - pose[i, :2]).norm()) for i in range(n)]
+    else:
+        raise ValueError(f"spl_reference must be 'geodesic' or 'straight', got {spl_reference!r}")
     logs = []
     for i in range(n):
-        straight = float((goal[i] - pose[i, :2]).norm())
         logs.append(EpisodeLog(
             outcome=outcome[i] or "timeout", steps=steps[i], dt=dt, path_length=path[i],
-            shortest_path=max(straight - tolerance, 0.0), pedestrian_distance=tuple(ped_dist[i]),
+            shortest_path=max(reference[i] - tolerance, 0.0), pedestrian_distance=tuple(ped_dist[i]),
             map=map_name, episode=i, positions=tuple(positions[i]),
             goal=(float(goal[i, 0]), float(goal[i, 1])),
         ))
