@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
-PAGES = ["method.md"]
+PAGES = ["method.md", "environment.md", "maps.md", "transforms.md", "recipes.md", "evaluation.md"]
 
 
 def python_blocks(text: str) -> list[str]:
