@@ -11,7 +11,6 @@ from __future__ import annotations
 import functools
 import os
 import time
-from dataclasses import dataclass
 from typing import Any
 
 import torch
@@ -78,15 +77,6 @@ def episode_stats(batch: TensorDictBase) -> dict[str, Any]:
     trunc = nxt.get("truncated", None)
     out["timeout"] = trunc.reshape(-1)[done].bool() if trunc is not None else torch.zeros(0, dtype=torch.bool)
     return out
-
-
-@dataclass
-class _Stats:
-    episodes: int = 0
-    returns: float = 0.0
-    success: float = 0.0
-    collision: float = 0.0
-    timeout: float = 0.0
 
 
 class PPOTrainer:
@@ -252,7 +242,6 @@ class PPOTrainer:
         cfg = self.config
         total = cfg.frames
         bar = ProgressBar(total, initial=self.frames, enabled=cfg.progress)
-        window_success: list[bool] = []
         start_frames, start_time = self.frames, time.monotonic()
         last = {}
         try:
@@ -272,7 +261,6 @@ class PPOTrainer:
                         self.iteration += 1
                         self.elapsed += t_done - t_iter
                         self.curriculum.record(frames=frames, successes=stats["success"])
-                        window_success = (window_success + stats["success"].tolist())[-100:]
                         last = self._log_row(stats, losses, frames, t_iter, t_collected, t_done, map_name)
                         bar.update(self.frames, success=self.curriculum.success_rate
                                    if self.curriculum.stage_episodes else float("nan"))
