@@ -202,7 +202,7 @@ def plot_rates(rows: Sequence[Mapping[str, Any]], path: str | Path, *, title: st
     maps = list(dict.fromkeys(r["map"] for r in rows))
     policies = list(dict.fromkeys(r["policy"] for r in rows))
     by = {(r["policy"], r["map"]): r for r in rows}
-    fig = Figure(figsize=(max(6.0, 1.1 * len(maps) * max(1, len(policies)) ** 0.5 + 2), 7.5), dpi=110)
+    fig = Figure(figsize=(min(14.0, max(6.0, 1.1 * len(maps) * max(1, len(policies)) ** 0.5 + 2)), 7.5), dpi=110)
     FigureCanvasAgg(fig)
     width = 0.8 / max(len(policies), 1)
     x = np.arange(len(maps))
