@@ -62,11 +62,12 @@ def plot_runs(run_dirs: Sequence[str], out: str, *, labels: Sequence[str] | None
     for d, lab in zip(run_dirs, labels):
         c = read_log(d)
         minutes = [t / 60 for t in c["time"]]
-        axes[0, 0].plot(minutes, c["success_rate_window"], label=lab)
-        axes[0, 1].plot(minutes, _smooth(c["episode_return"], smooth), label=lab)
-        axes[1, 0].plot(minutes, _smooth(c["collision_rate"], smooth), label=f"{lab} collision")
-        axes[1, 0].plot(minutes, _smooth(c["timeout_rate"], smooth), "--", label=f"{lab} timeout")
-        axes[1, 1].plot(minutes, _smooth(c["fps"], smooth), label=lab)
+        (line,) = axes[0, 0].plot(minutes, c["success_rate_window"], label=lab)
+        col = line.get_color()
+        axes[0, 1].plot(minutes, _smooth(c["episode_return"], smooth), color=col, label=lab)
+        axes[1, 0].plot(minutes, _smooth(c["collision_rate"], smooth), color=col, label=f"{lab} collision")
+        axes[1, 0].plot(minutes, _smooth(c["timeout_rate"], smooth), "--", color=col, label=f"{lab} timeout")
+        axes[1, 1].plot(minutes, _smooth(c["fps"], smooth), color=col, label=lab)
         stages = c.get("stage", [])
         for i in range(1, len(stages)):
             if stages[i] != stages[i - 1]:
