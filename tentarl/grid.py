@@ -258,7 +258,14 @@ class EgoGrid:
         batch_shape = points.shape[:-2]
         num_points = points.shape[-2]
         V = self.num_voxels
-        flat_idx = torch.where(keep, flat, 0.0).long().reshape(-1, num_points)
-        out = torch.zeros(flat_idx.shape[0], V, dtype=points.dtype, device=points.device)
-        out.scatter_add_(1, flat_idx, keep.reshape(-1, num_points).to(points.dtype))
-        return out.clamp_(max=float(sigma_max)).reshape(*batch_shape, V)
+        rows = keep.reshape(-1, num_points).shape[0]
+        out = torch.zeros(rows * V, dtype=points.dtype, device=points.device)
+        # global index b * V + v of every kept point, then one fill (or count) over all batches
+        flat = torch.where(keep, flat, 0.0).long().reshape(rows, num_points)  # int64: exact for any batch
+        row_offset = (torch.arange(rows, device=points.device) * V)[:, None]
+        kept = (flat + row_offset).masked_select(keep.reshape(rows, num_points))
+        if float(sigma_max) <= 1.0:
+            out.index_fill_(0, kept, float(sigma_max))  # a voxel with any point saturates
+        else:
+            out.index_add_(0, kept, torch.ones_like(kept, dtype=points.dtype)).clamp_(max=float(sigma_max))
+        return out.reshape(*batch_shape, V)
