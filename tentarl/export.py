@@ -60,6 +60,9 @@ def _checkpoint_path(path: str | os.PathLike) -> str:
 def load_policy(path: str | os.PathLike) -> tuple[DeployedPolicy, dict[str, Any]]:
     """Rebuilds the greedy policy of a run folder (or checkpoint file); returns it and the state."""
     state = load_checkpoint(_checkpoint_path(path))
+    if "policy" not in state and "actor" in state:  # a shipped (stripped) checkpoint: derive it
+        prefix = "module.0.module."
+        state["policy"] = {k[len(prefix):]: v for k, v in state["actor"].items() if k.startswith(prefix)}
     for key in ("policy", "frame_shape", "vector_dim", "num_actions", "config"):
         if key not in state:
             raise ValueError(f"checkpoint {path!r} lacks {key!r}; was it written by tentarl-train?")

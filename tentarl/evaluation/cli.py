@@ -151,3 +151,9 @@ def evaluate(argv: Sequence[str] | None = None) -> dict[str, Any] | None:
     except ValueError as err:  # CheckpointError is a ValueError
         _fail(err)
     return None
+
+
+def evaluate_main() -> int:
+    """Console script ``tentarl-eval``: runs :func:`evaluate` and exits 0 on success."""
+    evaluate()
+    return 0

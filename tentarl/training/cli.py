@@ -120,3 +120,15 @@ def export(argv: Sequence[str] | None = None) -> dict[str, str]:
     for k, v in written.items():
         print(f"{k}: {v}")
     return written
+
+
+def train_main() -> int:
+    """Console script ``tentarl-train``: runs :func:`train` and exits 0 on success."""
+    train()
+    return 0
+
+
+def export_main() -> int:
+    """Console script ``tentarl-export``: runs :func:`export` and exits 0 on success."""
+    export()
+    return 0
