@@ -20,7 +20,6 @@ Examples:
 from __future__ import annotations
 
 import argparse
-import io
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path

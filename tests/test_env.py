@@ -12,7 +12,7 @@ from torchrl.envs.utils import check_env_specs
 
 from test_env_fixtures import corridor, random_room
 from tentarl.envs import EnvConfig, NavigationEnv, load_env_config, make_env
-from tentarl.sim.maps import list_maps, load_map
+from tentarl.sim.maps import list_maps
 from tentarl.sim.robots import load_robot_config
 
 def _fast_straight(env) -> int:

@@ -17,9 +17,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
 
-from tentarl.sim.robots import config_dir, dataclass_from_dict
+from tentarl.sim.robots import dataclass_from_dict, read_config_yaml
 
 __all__ = ["EnvConfig", "load_env_config"]
 
@@ -122,17 +121,5 @@ def load_env_config(name_or_path: str | Path = "default") -> EnvConfig:
         >>> load_env_config().timestep
         0.01
     """
-    path = Path(name_or_path)
-    if path.suffix not in (".yaml", ".yml"):
-        path = config_dir("env") / f"{name_or_path}.yaml"
-        if not path.is_file():
-            known = sorted(p.stem for p in config_dir("env").glob("*.yaml"))
-            raise ValueError(f"unknown env config {str(name_or_path)!r}; shipped: {known}")
-    elif not path.is_file():
-        raise ValueError(f"env config file {str(path)!r} does not exist")
-    with open(path) as fh:
-        try:
-            data = yaml.safe_load(fh) or {}
-        except yaml.YAMLError as err:
-            raise ValueError(f"{path}: not valid YAML: {err}") from err
+    data, path = read_config_yaml("env", name_or_path, what="env config")
     return dataclass_from_dict(EnvConfig, data, where=str(path))

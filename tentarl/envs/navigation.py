@@ -66,7 +66,7 @@ from tentarl.primitives import MotionPrimitives
 from tentarl.sensors.depth import depth_directions, process_depth
 from tentarl.sensors.lidar import lidar_directions, process_lidar
 from tentarl.sensors.raycast import RayBatch, RayCaster
-from tentarl.sim.maps import MapSpec
+from tentarl.sim.maps import MapSpec, check_map_list
 from tentarl.sim.mjcf import GEOM_GROUPS, build_ray_scene, build_world_model
 from tentarl.sim.robots import Robot, load_robot
 
@@ -132,12 +132,7 @@ class NavigationEnv(EnvBase):
 
         from tentarl.sim.pedestrians import PedestrianSimulator
 
-        maps = list(maps)
-        if not maps:
-            raise ValueError("maps: at least one map is needed")
-        for i, m in enumerate(maps):
-            if not isinstance(m, MapSpec):
-                raise ValueError(f"maps[{i}]: expected a MapSpec, got {type(m).__name__}")
+        maps = check_map_list(maps)
         self.config = config if config is not None else load_env_config("default")
         if not isinstance(self.config, EnvConfig):
             raise ValueError(f"config: expected an EnvConfig, got {type(self.config).__name__}")

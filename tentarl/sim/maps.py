@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 from importlib import resources
 from pathlib import Path
 from typing import Any, Union
@@ -832,3 +832,20 @@ def save_map(spec: MapSpec, path: str | Path) -> Path:
     path = Path(path)
     path.write_text(yaml.safe_dump(spec.to_dict(), sort_keys=False, default_flow_style=None, width=110))
     return path
+
+
+def check_map_list(maps) -> list[MapSpec]:
+    """``maps`` as a non-empty list of :class:`MapSpec` (one per world), else a ValueError.
+
+    Examples:
+        >>> from tentarl.sim.maps import check_map_list, load_map
+        >>> len(check_map_list([load_map("t0s")] * 2))
+        2
+    """
+    maps = list(maps)
+    if not maps:
+        raise ValueError("maps: at least one map is needed")
+    for i, m in enumerate(maps):
+        if not isinstance(m, MapSpec):
+            raise ValueError(f"maps[{i}]: expected a MapSpec, got {type(m).__name__}")
+    return maps

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tentarl.sim.maps import BoxObstacle, CylinderObstacle, MapSpec
+from tentarl.sim.maps import BoxObstacle, CylinderObstacle, MapSpec, check_map_list
 from tentarl.sim.robots import BASE_JOINTS, DRIVE_ACTUATORS, Robot, load_robot
 
 __all__ = ["WorldLayout", "build_world_model", "build_ray_scene", "map_to_mjcf", "map_extent", "GEOM_GROUPS"]
@@ -259,14 +259,8 @@ def build_world_model(
         >>> layout.qpos_joints.shape, layout.mocap.shape
         ((3, 2), (3, 0))
     """
-    import mujoco
 
-    maps = list(maps)
-    if not maps:
-        raise ValueError("maps: at least one map is needed")
-    for i, m in enumerate(maps):
-        if not isinstance(m, MapSpec):
-            raise ValueError(f"maps[{i}]: expected a MapSpec, got {type(m).__name__}")
+    maps = check_map_list(maps)
     robot = load_robot(robot)
     if ray_cutoff is None:
         ray_cutoff = robot.config.lidar.range_max

@@ -46,7 +46,7 @@ from collections.abc import Sequence
 
 import torch
 
-from tentarl.sim.maps import BoxObstacle, MapSpec
+from tentarl.sim.maps import BoxObstacle, MapSpec, check_map_list
 
 __all__ = ["PedestrianSimulator"]
 
@@ -118,12 +118,7 @@ class PedestrianSimulator:
         contact_stiffness: float = 150.0,
         field_resolution: float | None = 0.05,
     ) -> None:
-        maps = list(maps)
-        if not maps:
-            raise ValueError("maps: at least one map is needed")
-        for i, m in enumerate(maps):
-            if not isinstance(m, MapSpec):
-                raise ValueError(f"maps[{i}]: expected a MapSpec, got {type(m).__name__}")
+        maps = check_map_list(maps)
         if not (dt_internal > 0 and math.isfinite(dt_internal)):
             raise ValueError(f"dt_internal: expected a positive number, got {dt_internal!r}")
         if avoid_walls is not None and not isinstance(avoid_walls, bool):

@@ -75,6 +75,35 @@ def config_dir(group: str) -> Path:
     return root / group
 
 
+def read_config_yaml(group: str, name_or_path: str | Path, *, what: str) -> tuple[dict, Path]:
+    """Reads a shipped config (``configs/<group>/<name>.yaml``) or a YAML file; returns (data, path).
+
+    Raises:
+        ValueError: naming the unknown name (with the shipped ones), the missing file, or the
+            file that is not valid YAML.
+
+    Examples:
+        >>> from tentarl.sim.robots import read_config_yaml
+        >>> data, path = read_config_yaml("robot", "turtlebot3", what="robot")
+        >>> path.name, "lidar" in data
+        ('turtlebot3.yaml', True)
+    """
+    path = Path(name_or_path)
+    if path.suffix not in (".yaml", ".yml"):
+        path = config_dir(group) / f"{name_or_path}.yaml"
+        if not path.is_file():
+            known = sorted(p.stem for p in config_dir(group).glob("*.yaml"))
+            raise ValueError(f"unknown {what} {str(name_or_path)!r}; shipped: {known}")
+    elif not path.is_file():
+        raise ValueError(f"{what} config file {str(path)!r} does not exist")
+    with open(path) as fh:
+        try:
+            data = yaml.safe_load(fh)
+        except yaml.YAMLError as err:
+            raise ValueError(f"{path}: not valid YAML: {err}") from err
+    return (data or {}), path
+
+
 def robot_asset_path(name: str) -> Path:
     """Path of a shipped robot MJCF (``tentarl/assets/robots/<name>.xml``).
 
@@ -235,19 +264,7 @@ def load_robot_config(name_or_path: str | Path) -> RobotConfig:
         >>> load_robot_config("turtlebot3").depth_camera.width
         32
     """
-    path = Path(name_or_path)
-    if path.suffix not in (".yaml", ".yml"):
-        path = config_dir("robot") / f"{name_or_path}.yaml"
-        if not path.is_file():
-            known = sorted(p.stem for p in config_dir("robot").glob("*.yaml"))
-            raise ValueError(f"unknown robot {str(name_or_path)!r}; shipped: {known}")
-    elif not path.is_file():
-        raise ValueError(f"robot config file {str(path)!r} does not exist")
-    with open(path) as fh:
-        try:
-            data = yaml.safe_load(fh)
-        except yaml.YAMLError as err:
-            raise ValueError(f"{path}: not valid YAML: {err}") from err
+    data, path = read_config_yaml("robot", name_or_path, what="robot")
     return RobotConfig.from_dict(data, source=str(path))
 
 

@@ -10,7 +10,7 @@ from torchrl.envs.transforms import Compose, ExcludeTransform, Transform
 
 from tentarl.primitives import ROBOT_PRESETS
 from tentarl.transforms.frame_stack import LAYOUTS, SkipFrameStack
-from tentarl.transforms.laser import DEFAULT_RANGES_KEY, LaserImage, LaserRings, LaserScan
+from tentarl.transforms.laser import LaserImage, LaserRings, LaserScan
 from tentarl.transforms.occupancy import OccupancyEncoder
 from tentarl.transforms.robot_state import PreviousAction, TargetObservation
 
