@@ -24,7 +24,7 @@ from collections.abc import Sequence
 
 import torch
 
-from tentarl.primitives import ROBOT_PRESETS, MotionPrimitives
+from tentarl.primitives import MotionPrimitives, get_preset
 
 __all__ = ["EgoGrid", "Box"]
 
@@ -149,9 +149,7 @@ class EgoGrid:
             >>> EgoGrid.from_preset("turtlebot3").num_voxels
             40920
         """
-        if name not in ROBOT_PRESETS:
-            raise ValueError(f"unknown robot preset {name!r}; known: {sorted(ROBOT_PRESETS)}")
-        preset = ROBOT_PRESETS[name]
+        preset = get_preset(name)
         (sx_lo, sx_hi), (sy_lo, sy_hi), (_, sz_hi) = preset.support_box
         pad = (max(-sx_lo, sx_hi), max(-sy_lo, sy_hi))
         r = preset.resolution

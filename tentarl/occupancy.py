@@ -745,11 +745,9 @@ class TrajectoryOccupancy(torch.nn.Module):
             >>> TrajectoryOccupancy.from_preset("turtlebot3", mode="box").num_trajectories
             105
         """
-        from tentarl.primitives import ROBOT_PRESETS
+        from tentarl.primitives import get_preset
 
-        if name not in ROBOT_PRESETS:
-            raise ValueError(f"unknown robot preset {name!r}; known: {sorted(ROBOT_PRESETS)}")
-        p = ROBOT_PRESETS[name]
+        p = get_preset(name)
         prims = MotionPrimitives.from_preset(name)
         if mode == "box":
             prims = MotionPrimitives(prims.actions, prims.samples * torch.tensor([1.0, 1.0, 0.0]), prims.n_v, prims.n_w)

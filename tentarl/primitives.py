@@ -33,6 +33,7 @@ __all__ = [
     "PrimitiveConfig",
     "RobotPreset",
     "ROBOT_PRESETS",
+    "get_preset",
     "MotionPrimitives",
 ]
 
@@ -310,6 +311,19 @@ ROBOT_PRESETS: dict[str, RobotPreset] = {
 }
 
 
+def get_preset(name: str) -> RobotPreset:
+    """The :data:`ROBOT_PRESETS` entry ``name``, or a ValueError listing the known ones.
+
+    Examples:
+        >>> from tentarl.primitives import get_preset
+        >>> get_preset("turtlebot3").primitives.num_actions
+        105
+    """
+    if name not in ROBOT_PRESETS:
+        raise ValueError(f"unknown robot preset {name!r}; known: {sorted(ROBOT_PRESETS)}")
+    return ROBOT_PRESETS[name]
+
+
 @dataclass(frozen=True)
 class MotionPrimitives:
     """An action table and its sampled trajectories, with the index convention of METHOD 1.
@@ -398,9 +412,7 @@ class MotionPrimitives:
             >>> MotionPrimitives.from_preset("stretch").num_trajectories
             189
         """
-        if name not in ROBOT_PRESETS:
-            raise ValueError(f"unknown robot preset {name!r}; known: {sorted(ROBOT_PRESETS)}")
-        return cls.build(ROBOT_PRESETS[name].primitives, dtype=dtype)
+        return cls.build(get_preset(name).primitives, dtype=dtype)
 
     @property
     def num_trajectories(self) -> int:
