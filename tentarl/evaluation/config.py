@@ -115,11 +115,8 @@ def compose_eval_config(overrides: Sequence[str] = ()):
         >>> compose_eval_config(["policy=teb", "planner.iterations=5"]).planner.iterations
         5
     """
-    from hydra import compose, initialize_config_module
-    from hydra.core.global_hydra import GlobalHydra
-    from hydra.errors import ConfigCompositionException, MissingConfigException
-
     from tentarl.planners import PLANNERS
+    from tentarl.training.config import compose_packaged
 
     overrides = list(overrides)
     values = dict(o.lstrip("+~").partition("=")[::2] for o in overrides if "=" in o)
@@ -131,17 +128,7 @@ def compose_eval_config(overrides: Sequence[str] = ()):
             raise ValueError(f"policy={policy} but planner={values['planner']}: give one planner")
     elif policy in PLANNERS:
         overrides = [f"planner={policy}", *overrides]
-    GlobalHydra.instance().clear()
-    try:
-        with initialize_config_module("tentarl.configs", version_base="1.3"):
-            return compose("eval/default", overrides=overrides)
-    except MissingConfigException as err:
-        raise ValueError(f"bad override in {overrides}: {err}") from None
-    except ConfigCompositionException as err:
-        cause = err.__cause__ or err
-        raise ValueError(f"bad override in {overrides}: {str(cause).splitlines()[0]} ({err})") from None
-    finally:
-        GlobalHydra.instance().clear()
+    return compose_packaged("eval/default", overrides)
 
 
 def load_eval_config(overrides: Sequence[str] = ()) -> EvalConfig:

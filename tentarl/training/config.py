@@ -329,6 +329,38 @@ class TrainConfig:
         return plain(out)
 
 
+def compose_packaged(primary: str, overrides: Sequence[str]):
+    """Composes the packaged hydra config ``primary`` (e.g. ``"train/default"``) with ``overrides``.
+
+    Hydra's composition errors become a ValueError naming the bad override.
+
+    Examples:
+        >>> from tentarl.training.config import compose_packaged
+        >>> compose_packaged("train/default", ["seed=3"]).seed
+        3
+        >>> compose_packaged("train/default", ["ppo=turbo"])  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        ValueError: bad override in ['ppo=turbo']: ...
+    """
+    from hydra import compose, initialize_config_module
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.errors import ConfigCompositionException, MissingConfigException
+
+    overrides = list(overrides)
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_module("tentarl.configs", version_base="1.3"):
+            return compose(primary, overrides=overrides)
+    except MissingConfigException as err:
+        raise ValueError(f"bad override in {overrides}: {err}") from None
+    except ConfigCompositionException as err:
+        cause = err.__cause__ or err
+        raise ValueError(f"bad override in {overrides}: {str(cause).splitlines()[0]}") from None
+    finally:
+        GlobalHydra.instance().clear()
+
+
 def compose_config(overrides: Sequence[str] = ()):
     """The hydra config (an ``omegaconf.DictConfig``) of ``tentarl-train`` with ``overrides``.
 
@@ -340,26 +372,12 @@ def compose_config(overrides: Sequence[str] = ()):
         >>> compose_config(["recipe=laser_fc", "seed=3"]).model.kind
         'fc'
     """
-    from hydra import compose, initialize_config_module
-    from hydra.core.global_hydra import GlobalHydra
-    from hydra.errors import ConfigCompositionException, MissingConfigException
-
     overrides = list(overrides)
     for o in overrides:
         key, _, value = o.lstrip("+~").partition("=")
         if key == "recipe" and value not in list_recipes():
             raise ValueError(f"unknown recipe {value!r}; known: {list_recipes()}")
-    GlobalHydra.instance().clear()
-    try:
-        with initialize_config_module("tentarl.configs", version_base="1.3"):
-            return compose("train/default", overrides=overrides)
-    except MissingConfigException as err:
-        raise ValueError(f"bad override in {overrides}: {err}") from None
-    except ConfigCompositionException as err:
-        cause = err.__cause__ or err
-        raise ValueError(f"bad override in {overrides}: {cause}") from None
-    finally:
-        GlobalHydra.instance().clear()
+    return compose_packaged("train/default", overrides)
 
 
 def load_config(overrides: Sequence[str] = ()) -> TrainConfig:
