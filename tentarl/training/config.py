@@ -234,6 +234,10 @@ class TrainConfig:
         ray_address: with ``collector=ray``, the Ray cluster to join (``host:port``,
             ``ray://host:port`` or ``auto``); ``None``: start a local Ray instance.
         threads: torch threads per process (``None``: torch's default).
+        update_threads: torch threads of the PPO update in the training process (``None``: every
+            core, ``os.cpu_count()``): the collector's worker processes wait while it runs, so
+            it can use the cores they step the worlds on (0.93 s -> 0.64 s per 2,048-frame
+            update of ``ppo=fast`` on 2 cores).
         output_dir: run folder (``None``: :attr:`run_dir`'s default); an existing one resumes.
         log_interval: iterations between logged rows (``log.csv`` and the logger's).
         logger: the torchrl logger of the scalars besides ``log.csv``: ``tensorboard``, ``csv``,
@@ -270,6 +274,7 @@ class TrainConfig:
     collector: str = "auto"
     ray_address: str | None = None
     threads: int | None = DEFAULT_THREADS
+    update_threads: int | None = None
     output_dir: str | None = None
     log_interval: int = 1
     logger: str = "tensorboard"
@@ -299,8 +304,9 @@ class TrainConfig:
         if self.logger not in LOGGERS:
             raise ValueError(f"logger must be one of {sorted(LOGGERS)}, got {self.logger!r}")
         _check_int("train", "checkpoint_interval", self.checkpoint_interval, 1)
-        if self.threads is not None:
-            _check_int("train", "threads", self.threads, 1)
+        for name in ("threads", "update_threads"):
+            if getattr(self, name) is not None:
+                _check_int("train", name, getattr(self, name), 1)
         for name in ("device", "env_device"):
             dev = getattr(self, name)
             if not (dev == "cpu" or dev.startswith("cuda")):

@@ -218,6 +218,15 @@ class PPOTrainer:
             frac = max(1.0 - self.frames / self.config.frames, 0.0)
             for g in self.optim.param_groups:
                 g["lr"] = ppo.lr * frac
+        threads = torch.get_num_threads()
+        torch.set_num_threads(self.config.update_threads or os.cpu_count() or threads)
+        try:
+            return self._update(batch)
+        finally:
+            torch.set_num_threads(threads)
+
+    def _update(self, batch: TensorDictBase) -> dict[str, float]:
+        ppo = self.config.ppo
         with torch.no_grad():
             self.advantage(batch)
         data = batch.reshape(-1)
