@@ -54,6 +54,7 @@ def run_evaluation(config: Any, *, echo: Any = print) -> dict[str, Any]:
         torch.set_num_threads(config.threads)
     source = resolve_policy(config.policy, planner_overrides=config.planner if config.policy in _planners() else None)
     source.env_config = config.env_config
+    source.subgoal = config.subgoal
     if config.label is not None:
         source.name = config.label
     safe = source.name.replace("pretrained:", "pretrained-").replace("/", "_")

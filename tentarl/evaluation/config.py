@@ -45,6 +45,10 @@ class EvalConfig:
             is a planner, and then of that planner).
         label: the policy's name in tables, files and charts (``None``: the planner name, the
             recipe name or ``pretrained:NAME``).
+        subgoal: planners only: the planner steers to a subgoal this many metres (2-3) along the
+            geodesic path to the goal (:class:`~tentarl.transforms.subgoal.GeodesicSubgoal`), the
+            global guidance a recipe's ``observation.subgoal`` gives a learned policy (which takes
+            its own from its checkpoint); ``None``: straight to the goal.
 
     Examples:
         >>> from tentarl.evaluation.config import EvalConfig
@@ -68,6 +72,7 @@ class EvalConfig:
     env: EnvConfig = field(default_factory=EnvConfig)
     planner: Any = None
     label: str | None = None
+    subgoal: float | None = None
 
     def __post_init__(self) -> None:
         if not self.policy:
@@ -107,6 +112,12 @@ class EvalConfig:
             raise ValueError(f"label must be a non-empty string or null, got {self.label!r}")
         from tentarl.planners import PLANNERS
 
+        if self.subgoal is not None:
+            if self.policy not in PLANNERS:
+                raise ValueError(f"subgoal={self.subgoal!r} is for planners; the learned policy {self.policy!r} "
+                                 "takes its guidance from its recipe (observation.subgoal)")
+            if not self.subgoal > 0:
+                raise ValueError(f"subgoal must be a positive distance (m) or null, got {self.subgoal!r}")
         if self.policy in PLANNERS and self.planner is not None:
             want = PLANNERS[self.policy][0]
             if not isinstance(self.planner, want):

@@ -84,6 +84,8 @@ class PolicySource:
         checkpoint: the checkpoint file (learned policies only).
         spec: the checkpoint's :class:`~tentarl.models.PolicySpec` (learned policies only).
         env_config: the test conditions (:class:`tentarl.envs.EnvConfig`; ``None``: the defaults).
+        subgoal: planners only: steer to a subgoal this many metres along the geodesic path
+            (:class:`~tentarl.transforms.subgoal.GeodesicSubgoal`); ``None``: to the goal.
     """
 
     name: str
@@ -93,6 +95,7 @@ class PolicySource:
     checkpoint: str | None = None
     spec: Any = None
     env_config: Any = None
+    subgoal: float | None = None
     _state: dict[str, Any] | None = field(default=None, repr=False)
 
     @property
@@ -108,8 +111,15 @@ class PolicySource:
             from tentarl.planners import planner_uses_depth
 
             options.setdefault("use_depth_camera", planner_uses_depth(self.planner, self.planner_config))
-            return make_env(map=maps, robot=self.robot, num_envs=num_envs, seed=seed, config=self.env_config,
-                            **options)
+            env = make_env(map=maps, robot=self.robot, num_envs=num_envs, seed=seed, config=self.env_config,
+                           **options)
+            if self.subgoal is None:
+                return env
+            from torchrl.envs import TransformedEnv
+
+            from tentarl.transforms.subgoal import GeodesicSubgoal
+
+            return TransformedEnv(env, GeodesicSubgoal(env.maps, lookahead=self.subgoal))
         env = make_env(map=maps, num_envs=num_envs, seed=seed, recipe=self.spec, config=self.env_config, **options)
         try:
             self.spec.check_env(env)
@@ -122,8 +132,11 @@ class PolicySource:
         if self.kind == "planner":
             from tentarl.planners import make_planner
 
+            from tentarl.planners.base import SteerTo
+
             base = getattr(env, "base_env", env)
-            return make_planner(self.planner, base, config=self.planner_config)
+            planner = make_planner(self.planner, base, config=self.planner_config)
+            return planner if self.subgoal is None else SteerTo(planner, goal_key="subgoal")
         net = self.spec.make_policy_net()
         try:
             net.load_state_dict(self._state["policy"])

@@ -32,6 +32,7 @@ from tentarl.primitives import MotionPrimitives
 
 __all__ = [
     "Planner",
+    "SteerTo",
     "goal_in_robot_frame_xy",
     "snap_to_table",
     "lidar_points_2d",
@@ -194,4 +195,48 @@ class Planner(TensorDictModuleBase):
         with torch.no_grad():
             action = self.plan(tensordict)
         tensordict.set("action", action.to(torch.int64).to(tensordict.device))
+        return tensordict
+
+
+class SteerTo(TensorDictModuleBase):
+    """Runs ``planner`` with ``goal_key`` (e.g. a geodesic ``"subgoal"``) in place of ``"goal"``.
+
+    The planner sees a shallow copy of the tensordict whose ``"goal"`` is ``goal_key``; the
+    action it writes is copied back. The env's own goal (reward, termination, metrics) is
+    untouched.
+
+    Args:
+        planner: a planner module reading ``"goal"``.
+        goal_key: the key to steer to instead.
+
+    Examples:
+        >>> import torch
+        >>> from tensordict import TensorDict
+        >>> from tensordict.nn import TensorDictModule
+        >>> from tentarl.planners.base import SteerTo
+        >>> toward = TensorDictModule(lambda g: (g[:, 1] > 0).long(), in_keys=["goal"], out_keys=["action"])
+        >>> td = TensorDict({"goal": torch.tensor([[0.0, -1.0]]), "subgoal": torch.tensor([[0.0, 1.0]])}, [1])
+        >>> SteerTo(toward, goal_key="subgoal")(td)["action"].tolist(), td["goal"].tolist()
+        ([1], [[0.0, -1.0]])
+    """
+
+    def __init__(self, planner: TensorDictModuleBase, *, goal_key: str = "subgoal") -> None:
+        super().__init__()
+        self.planner = planner
+        self.goal_key = goal_key
+        self.in_keys = [k if k != "goal" else goal_key for k in planner.in_keys]
+        self.out_keys = list(planner.out_keys)
+
+    def __getattr__(self, name: str) -> Any:
+        try:
+            return super().__getattr__(name)
+        except AttributeError:
+            return getattr(self.planner, name)  # the planner's state (last_commands, ...)
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        view = tensordict.copy()
+        view.set("goal", tensordict.get(self.goal_key))
+        out = self.planner(view)
+        for key in self.out_keys:
+            tensordict.set(key, out.get(key))
         return tensordict
