@@ -142,6 +142,11 @@ class NavigationEnv(EnvBase):
         self.num_envs = len(maps)
         self._build_robot(robot)
         self.physics = make_backend(backend, maps, self.robot_model, self.config, device=device)
+        #: the env's own state lives on the backend's device (``backend="warp"``), see the module docstring
+        self.device_resident = bool(getattr(self.physics, "device_resident", False))
+        self._sim_device = torch.device(self.physics.device) if self.device_resident else torch.device("cpu")
+        if self.device_resident:
+            self._actions_t = self.primitives.actions.to(self._sim_device, torch.float64)
         self._build_sensors()
         self._build_pedestrians()
         self._build_episode_state(seed)
@@ -180,6 +185,15 @@ class NavigationEnv(EnvBase):
             cast = self._depth_dirs if self._depth_pixels is None else self._depth_dirs[self._depth_pixels]
             self._depth_rays = RaySet(site=self.depth_camera.site, directions=np.ascontiguousarray(cast.numpy()),
                                       cutoff=self.depth_camera.cutoff)
+        if self.device_resident:  # the constants of the sensor processing on the device, once
+            dev = self._sim_device
+            self._lidar_dirs = self._lidar_dirs.to(dev)
+            if self._static_T is not None:
+                self._static_T = {k: v.to(dev) for k, v in self._static_T.items()}
+            if self.depth_camera is not None:
+                self._depth_dirs = self._depth_dirs.to(dev)
+                if self._depth_pixels is not None:
+                    self._depth_pixels = self._depth_pixels.to(dev)
 
     def _build_pedestrians(self) -> None:
         from tentarl.sim.pedestrians import PedestrianSimulator
@@ -188,20 +202,29 @@ class NavigationEnv(EnvBase):
             self.maps,
             avoid_walls=self.config.pedestrians_avoid_walls,
             react_to_robot=self.config.pedestrians_react_to_robot,
+            device=self._sim_device,
         )
         self._num_ped = self.pedestrian_sim.num_pedestrians
-        self._ped_pool = ThreadPoolExecutor(max_workers=1) if self.config.num_threads > 1 else None
-        self._ped_yaw = np.zeros((self.num_envs, self._num_ped))
+        # a worker thread overlaps the CPU's physics and pedestrians; CUDA work is queued anyway
+        threaded = self.config.num_threads > 1 and self._sim_device.type == "cpu"
+        self._ped_pool = ThreadPoolExecutor(max_workers=1) if threaded else None
+        if self.device_resident:
+            self._ped_yaw = torch.zeros(self.num_envs, self._num_ped, dtype=torch.float64, device=self._sim_device)
+        else:
+            self._ped_yaw = np.zeros((self.num_envs, self._num_ped))
 
     def _build_episode_state(self, seed: int) -> None:
-        n = self.num_envs
-        self._generator = torch.Generator().manual_seed(int(seed))
-        self._goal = torch.zeros(n, 2, dtype=torch.float64)
-        self._prev_dist = torch.zeros(n, dtype=torch.float64)
-        self._path_length = torch.zeros(n, dtype=torch.float64)
-        self._steps = torch.zeros(n, dtype=torch.int64)
-        self._prev_xy = torch.zeros(n, 2, dtype=torch.float64)
+        n, dev = self.num_envs, self._sim_device
+        # on the device of the state: CPU draws for the C backend; a CUDA generator on CUDA
+        self._generator = torch.Generator(device=dev).manual_seed(int(seed))
+        self._goal = torch.zeros(n, 2, dtype=torch.float64, device=dev)
+        self._prev_dist = torch.zeros(n, dtype=torch.float64, device=dev)
+        self._path_length = torch.zeros(n, dtype=torch.float64, device=dev)
+        self._steps = torch.zeros(n, dtype=torch.int64, device=dev)
+        self._prev_xy = torch.zeros(n, 2, dtype=torch.float64, device=dev)
         self._map_groups = self._group_maps(self.maps)
+        if self.device_resident:
+            self._map_groups_t = [(m, torch.as_tensor(w, device=dev)) for m, w in self._map_groups]
 
     # ------------------------------------------------------------------ MuJoCo C views (tests, tools)
     @property
@@ -287,21 +310,33 @@ class NavigationEnv(EnvBase):
         if not self._num_ped:
             return
         sim = self.pedestrian_sim
+        if self.device_resident:  # the same in torch on the device
+            vel = sim.velocities
+            speed = vel.norm(dim=-1)
+            self._ped_yaw = torch.where(speed > 1e-3, torch.atan2(vel[..., 1], vel[..., 0]), self._ped_yaw)
+            self.physics.place_pedestrians(sim.positions, self._ped_yaw, sim.active)
+            return
         vel = sim.velocities.numpy()
         speed = np.linalg.norm(vel, axis=-1)
         self._ped_yaw = np.where(speed > 1e-3, np.arctan2(vel[..., 1], vel[..., 0]), self._ped_yaw)
         self.physics.place_pedestrians(sim.positions.numpy(), self._ped_yaw, sim.active.numpy())
 
-    def _sense(self, worlds: np.ndarray | None = None) -> dict[str, torch.Tensor]:
-        # worlds: cast only there (a partial reset: the other rows are discarded by EnvBase)
-        n = self.num_envs
+    def _sense(self, worlds: np.ndarray | torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+        # worlds: cast only there (a partial reset: the other rows are discarded by EnvBase);
+        # numpy indices for the C backend, an int64 tensor on the device when device-resident
+        n, sdev = self.num_envs, self._sim_device
         rays = [self._lidar_rays] + ([self._depth_rays] if self._use_depth else [])
         tic = time.perf_counter()
         hits = self.physics.cast(rays, worlds=worlds)
         self._tick("ray_casts", tic)
 
         # only the sensed rows are post-processed; the others stay zero / no return
-        rows = slice(None) if worlds is None else torch.from_numpy(np.asarray(worlds, dtype=np.int64))
+        if worlds is None:
+            rows = slice(None)
+        elif self.device_resident:
+            rows = worlds
+        else:
+            rows = torch.from_numpy(np.asarray(worlds, dtype=np.int64))
 
         # sensor -> R transforms from the kinematic chain
         if self._static_T is not None:
@@ -333,12 +368,12 @@ class NavigationEnv(EnvBase):
             )
             out["depth_points"], out["depth_valid"] = dr.points, dr.valid
         else:
-            out["depth_points"] = torch.zeros(m, dcount, 3, dtype=torch.float32)
-            out["depth_valid"] = torch.zeros(m, dcount, dtype=torch.bool)
+            out["depth_points"] = torch.zeros(m, dcount, 3, dtype=torch.float32, device=sdev)
+            out["depth_valid"] = torch.zeros(m, dcount, dtype=torch.bool, device=sdev)
         if worlds is not None:
             for key, val in out.items():
                 fill = math.inf if key in _INF_WHEN_UNSENSED else 0
-                full = torch.full((n,) + val.shape[1:], fill, dtype=val.dtype)
+                full = torch.full((n,) + val.shape[1:], fill, dtype=val.dtype, device=sdev)
                 full[rows] = val
                 out[key] = full
         return out
@@ -350,10 +385,12 @@ class NavigationEnv(EnvBase):
         peds = sim.state.to(torch.float64)
         active = sim.active
         gap = (sim.positions - pose[:, None, :2]).norm(dim=-1)
-        closest_ped = torch.where(active, gap, math.inf).amin(dim=-1) if active.shape[1] else torch.full((n,), math.inf)
+        sdev = self._sim_device
+        closest_ped = (torch.where(active, gap, math.inf).amin(dim=-1) if active.shape[1]
+                       else torch.full((n,), math.inf, device=sdev))
         f32 = torch.float32
         if terms is None:
-            terms = {k: torch.zeros(n, dtype=torch.float64) for k in REWARD_TERMS}
+            terms = {k: torch.zeros(n, dtype=torch.float64, device=sdev) for k in REWARD_TERMS}
         td = TensorDict(
             {
                 "sensors": TensorDict(
@@ -385,7 +422,7 @@ class NavigationEnv(EnvBase):
             },
             batch_size=[n],
         )
-        return td.to(dev) if dev is not None and dev != torch.device("cpu") else td
+        return td.to(dev) if dev is not None and dev != sdev else td
 
     def _pedestrian_step(self, num_threads: int, robot_xy: torch.Tensor | None) -> None:
         # OpenMP thread counts are per calling thread: keep the worker at the caller's setting
@@ -422,6 +459,8 @@ class NavigationEnv(EnvBase):
 
     # ------------------------------------------------------------------ EnvBase API
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+        if self.device_resident:
+            return self._reset_resident(tensordict)
         n = self.num_envs
         mask = None
         if tensordict is not None and "_reset" in tensordict.keys():
@@ -455,10 +494,55 @@ class NavigationEnv(EnvBase):
         td.set("truncated", false.clone())
         return td
 
+    def _reset_resident(self, tensordict: TensorDictBase | None) -> TensorDictBase:
+        """:meth:`_reset` on the device (``device_resident``): the same draws, in the same order.
+
+        A full reset reads nothing back from the device. A partial one (``"_reset"``) selects
+        the reset worlds of each map by a bool mask: the number of draws depends on how many
+        there are, so on CUDA that selection waits for the device (one sync per partial reset,
+        none per step).
+        """
+        n, dev = self.num_envs, self._sim_device
+        mask = None
+        if tensordict is not None and "_reset" in tensordict.keys():
+            mask = tensordict.get("_reset").reshape(n).to(dev, torch.bool)
+        full = mask is None
+        if full:
+            mask = torch.ones(n, dtype=torch.bool, device=dev)
+        gen = self._generator
+        starts = torch.zeros(n, 3, dtype=torch.float64, device=dev)
+        for m, worlds in self._map_groups_t:
+            sel = worlds if full else worlds[mask[worlds]]
+            if sel.numel():
+                s, g = m.sample_start_goal(gen, int(sel.numel()), dtype=torch.float64, device=dev)
+                starts[sel] = s
+                self._goal[sel] = g
+        self.physics.reset_robots(mask, starts)
+        self.pedestrian_sim.reset(mask, generator=gen)
+        self._place_pedestrians()
+        self.physics.refresh()
+        pose, vel = self.physics.robot_state()
+        dist = (pose[:, :2] - self._goal).norm(dim=-1)
+        self._prev_dist = torch.where(mask, dist, self._prev_dist)
+        self._path_length = torch.where(mask, torch.zeros_like(self._path_length), self._path_length)
+        self._steps = torch.where(mask, torch.zeros_like(self._steps), self._steps)
+        self._prev_xy = torch.where(mask[:, None], pose[:, :2], self._prev_xy)
+        idx = None if full else mask.nonzero().view(-1)
+        sensed = self._sense(None if idx is None or idx.numel() == n else idx)
+        td = self._observe(sensed, pose, vel, StepOutcome.none(n, device=dev), None)
+        false = torch.zeros(n, 1, dtype=torch.bool, device=self.device)
+        td.set("done", false.clone())
+        td.set("terminated", false.clone())
+        td.set("truncated", false.clone())
+        return td
+
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         cfg = self.config
-        action = tensordict.get("action").reshape(self.num_envs).to("cpu").numpy()
-        vw = self._actions[action]  # [N, 2]
+        if self.device_resident:  # the action table on the device: no host round trip
+            vw = self._actions_t[tensordict.get("action").reshape(self.num_envs).to(self._sim_device)]
+        else:
+            action = tensordict.get("action").reshape(self.num_envs).to("cpu").numpy()
+            vw = self._actions[action]  # [N, 2]
         self.physics.set_drive(vw[:, 0], vw[:, 1])
         self._advance(self._prev_xy if cfg.pedestrians_react_to_robot else None)
 

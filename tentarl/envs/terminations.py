@@ -68,15 +68,15 @@ class StepOutcome:
         return self.timeout
 
     @classmethod
-    def none(cls, n: int) -> StepOutcome:
-        """No episode ends (the outcome written at reset).
+    def none(cls, n: int, *, device: torch.device | str | None = None) -> StepOutcome:
+        """No episode ends (the outcome written at reset), on ``device`` (default: CPU).
 
         Examples:
             >>> from tentarl.envs.terminations import StepOutcome
             >>> StepOutcome.none(2).terminated.tolist()
             [False, False]
         """
-        return cls(**{f.name: torch.zeros(n, dtype=torch.bool) for f in fields(cls)})
+        return cls(**{f.name: torch.zeros(n, dtype=torch.bool, device=device) for f in fields(cls)})
 
     def as_metrics(self) -> dict[str, torch.Tensor]:
         """``{name: [N, 1] bool}`` for the ``("metrics", name)`` entries (:data:`OUTCOME_KEYS`)."""

@@ -172,7 +172,8 @@ def process_depth(
         dist: slant distances ``[N, D]`` from ``mj_multiRay`` (``-1`` = no hit).
         directions: ray directions ``[D, 3]`` in the camera frame.
         config: the camera settings.
-        generator: source of the depth noise (``[N, D]`` normals, only when ``noise_std > 0``).
+        generator: source of the depth noise (``[N, D]`` normals, only when ``noise_std > 0``), on
+            ``dist``'s device.
         transform: camera -> target frame ``[4, 4]`` or ``[N, 4, 4]`` (e.g. -> R); ``None``:
             points in the camera frame.
         floor_z: when given, points at or below this height in the target frame are not
@@ -197,7 +198,7 @@ def process_depth(
     hit = dist >= 0
     slant = dist.masked_fill(~hit, math.inf)
     if config.noise_std > 0:
-        noise = torch.randn(dist.shape, generator=generator, dtype=dtype)
+        noise = torch.randn(dist.shape, generator=generator, dtype=dtype, device=dist.device)
         slant = slant + (config.noise_std / cos) * noise  # depth noise along the optical axis
     depth = slant * cos
     valid = hit & (depth >= config.range_min) & (depth <= config.range_max)

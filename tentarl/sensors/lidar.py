@@ -157,7 +157,8 @@ def process_lidar(
         directions: beam directions ``[B, 3]`` in the sensor frame.
         config: the LiDAR settings.
         generator: source of the noise and drops (draws ``[N, B]`` normals then, when
-            ``drop_prob > 0``, ``[N, B]`` uniforms, in that order).
+            ``drop_prob > 0``, ``[N, B]`` uniforms, in that order), on ``dist``'s device: a
+            generator of that device.
         transform: sensor -> target frame ``[4, 4]`` or ``[N, 4, 4]``; the points are returned
             in the target frame (e.g. R). ``None``: the sensor frame.
         dtype: floating dtype of the computation and of the returned tensors.
@@ -181,14 +182,14 @@ def process_lidar(
     hit = (dist >= 0) & (dist <= config.range_max)
     true_ranges = dist.masked_fill(~hit, math.inf)
     if config.noise_std > 0:
-        noise = torch.randn(dist.shape, generator=generator, dtype=dtype)
+        noise = torch.randn(dist.shape, generator=generator, dtype=dtype, device=dist.device)
         ranges = true_ranges + config.noise_std * noise  # inf stays inf
         ranges.masked_fill_(ranges > config.range_max, math.inf)
     else:
         ranges = true_ranges.clone()
     ranges.masked_fill_(hit & (dist < config.range_min), math.nan)
     if config.drop_prob > 0:
-        drop = torch.rand(dist.shape, generator=generator, dtype=dtype) < config.drop_prob
+        drop = torch.rand(dist.shape, generator=generator, dtype=dtype, device=dist.device) < config.drop_prob
         ranges.masked_fill_(drop, math.nan)
     valid = torch.isfinite(ranges)
     dirs, trans = _frame_rays(directions, transform, dtype)

@@ -148,6 +148,17 @@ class SensorMounts:
                     f"got {tuple(q.shape)}"
                 )
         if self._static is not None:
-            return {s: t.expand(q.shape[0], 4, 4) for s, t in self._static.items()}
-        fk = self._chain64.forward_kinematics(q.to(torch.float64))
+            return {s: t.to(q.device).expand(q.shape[0], 4, 4) for s, t in self._static.items()}
+        fk = self._chain_on(q.device).forward_kinematics(q.to(torch.float64))
         return {s: fk[s].get_matrix().to(self.dtype) for s in self.sites}
+
+    def _chain_on(self, device: torch.device) -> object:
+        """The float64 chain on ``device`` (a copy per device, made once): no host round trip."""
+        if device.type == "cpu":
+            return self._chain64
+        chains = self.__dict__.setdefault("_chains", {})
+        if device not in chains:
+            import copy
+
+            chains[device] = copy.deepcopy(self._chain64).to(dtype=torch.float64, device=device)
+        return chains[device]

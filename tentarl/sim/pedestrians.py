@@ -103,6 +103,9 @@ class PedestrianSimulator:
         group_coherence_factor: Weight of the group coherence force (pedsim 2).
         group_repulsion_factor: Weight of the repulsion between group members (pedsim 1).
         group_repulsion_distance: Centre distance below which group members repel (m).
+        sync_free: Never read a device value back to the host in :meth:`step` (random goals are
+            then drawn at every sub-step and kept where an agent reached its goal: the same
+            model, another use of the generator). ``None``: on for a CUDA ``device``.
 
     Attributes:
         positions: ``[N, P, 2]`` world-frame positions (inactive rows are zero).
@@ -147,6 +150,7 @@ class PedestrianSimulator:
         group_coherence_factor: float = 2.0,
         group_repulsion_factor: float = 1.0,
         group_repulsion_distance: float = 0.6,
+        sync_free: bool | None = None,
     ) -> None:
         maps = check_map_list(maps)
         if not (dt_internal > 0 and math.isfinite(dt_internal)):
@@ -156,6 +160,9 @@ class PedestrianSimulator:
         self.maps = maps
         self.num_worlds = n = len(maps)
         self.dtype, self.device = dtype, torch.device(device)
+        if sync_free is not None and not isinstance(sync_free, bool):
+            raise ValueError(f"sync_free: expected a bool or None, got {sync_free!r}")
+        self.sync_free = self.device.type == "cuda" if sync_free is None else sync_free
         self.react_to_robot = bool(react_to_robot)
         self.dt_internal = float(dt_internal)
         self.agent_radius = float(agent_radius)
@@ -519,7 +526,9 @@ class PedestrianSimulator:
         reached = (dx * dx + dy * dy < self._wp_r2) & self.active
         if self._any_random:
             rg = reached & self._random_goal
-            if bool(rg.any()):
+            # on CUDA (``sync_free``) new goals are drawn at every sub-step and kept only where
+            # reached: the same distribution without reading ``rg.any()`` back to the host
+            if self.sync_free or bool(rg.any()):
                 gx, gy = self._draw_goals(rg)
                 self._tx = torch.where(rg, gx, self._tx)
                 self._ty = torch.where(rg, gy, self._ty)

@@ -32,7 +32,9 @@ class WarpBackend:
 
     Inputs may be numpy arrays or torch tensors; outputs are torch tensors on ``device``
     (float64 poses and distances, as the C backend's), computed on the device without a host
-    round trip.
+    round trip. Given torch tensors on ``device`` (as :class:`tentarl.envs.NavigationEnv` passes
+    them: :attr:`device_resident`), no method copies anything to or from the host: world
+    selections may be bool masks ``[N]`` on the device instead of index arrays.
 
     Args:
         maps: one map per world.
@@ -54,6 +56,10 @@ class WarpBackend:
         (2, 1)
     """
 
+    #: the env keeps its episode state, pedestrians and sensor processing on :attr:`device` and
+    #: hands over torch tensors there (see :class:`tentarl.envs.NavigationEnv`)
+    device_resident = True
+
     def __init__(
         self,
         maps: Sequence[MapSpec],
@@ -73,20 +79,38 @@ class WarpBackend:
         ped = torch.zeros(m.ngeom, dtype=torch.bool)
         ped[torch.as_tensor(m.geom_group == _GROUP_PEDESTRIAN)] = True
         self._pedestrian_geom = ped.to(self.device)
+        self._directions: dict[int, tuple[object, torch.Tensor]] = {}
 
     def _t(self, x, dtype=torch.float32) -> torch.Tensor:
         return torch.as_tensor(x).to(self.device, dtype)
 
+    def _mask(self, worlds) -> torch.Tensor:
+        """Bool ``[N]`` on the device from a bool mask or an index array of worlds."""
+        worlds = torch.as_tensor(worlds).to(self.device)
+        if worlds.dtype == torch.bool:
+            if worlds.shape != (self.num_worlds,):
+                raise ValueError(f"worlds: a bool mask must have shape [{self.num_worlds}], got {tuple(worlds.shape)}")
+            return worlds
+        mask = torch.zeros(self.num_worlds, dtype=torch.bool, device=self.device)
+        mask[worlds.long()] = True
+        return mask
+
     def reset_robots(self, worlds, poses) -> None:
-        """Robots of ``worlds`` to ``poses`` ``[W, 3]`` (map frame), at rest, joints at their targets."""
-        worlds = torch.as_tensor(worlds, dtype=torch.long).to(self.device)
+        """Robots of ``worlds`` to ``poses`` (map frame), at rest, joints at their targets.
+
+        ``worlds``: indices ``[W]`` with ``poses [W, 3]``, or a bool mask ``[N]`` with ``poses
+        [N, 3]`` (rows outside the mask are ignored; no host sync).
+        """
+        worlds = torch.as_tensor(worlds).to(self.device)
+        if worlds.dtype == torch.bool:
+            self.worlds.set_robot_poses(self._mask(worlds), self._t(poses))
+            return
+        worlds = worlds.long()
         if not worlds.numel():
             return
-        mask = torch.zeros(self.num_worlds, dtype=torch.bool, device=self.device)
-        mask[worlds] = True
         full = torch.zeros(self.num_worlds, 3, dtype=torch.float32, device=self.device)
         full[worlds] = self._t(poses)
-        self.worlds.set_robot_poses(mask, full)
+        self.worlds.set_robot_poses(self._mask(worlds), full)
 
     def set_drive(self, forward, yaw_rate) -> None:
         """Velocity targets ``[N]`` of the body-frame drive (the lateral one is 0)."""
@@ -125,18 +149,23 @@ class WarpBackend:
         pos, rot = self.worlds.site_pose(site)
         return pos.double(), rot.double()
 
+    def _sensor_directions(self, rays) -> torch.Tensor:
+        """A ray set's directions as float32 on the device (converted once per :class:`RaySet`)."""
+        hit = self._directions.get(id(rays))
+        if hit is None or hit[0] is not rays:
+            hit = self._directions[id(rays)] = (rays, self._t(rays.directions).contiguous())
+        return hit[1]
+
     def cast(self, rays, *, worlds=None) -> list:
-        """Casts every ray set from its site (all worlds; with ``worlds`` the others read -1)."""
+        """Casts every ray set from its site (all worlds; with ``worlds``, indices or a bool mask
+        ``[N]``, the others read -1)."""
         from tentarl.envs.backends.mujoco_c import RayHits
 
-        keep = None
-        if worlds is not None:
-            keep = torch.zeros(self.num_worlds, 1, dtype=torch.bool, device=self.device)
-            keep[torch.as_tensor(worlds, dtype=torch.long).to(self.device)] = True
+        keep = None if worlds is None else self._mask(worlds)[:, None]
         out = []
         for r in rays:
             pos, rot = self.worlds.site_pose(r.site)
-            dirs = self._t(r.directions) @ rot.transpose(1, 2)  # [N, R, 3] map frame
+            dirs = self._sensor_directions(r) @ rot.transpose(1, 2)  # [N, R, 3] map frame
             dist, geomid = self.worlds.cast(pos, dirs, cutoff=float(r.cutoff))
             hit_ped = (geomid >= 0) & self._pedestrian_geom[geomid.long().clamp(min=0)]
             dist = dist.double()
