@@ -75,6 +75,9 @@ class EpisodeLog:
         episode: the episode's index on its map.
         positions: ``(x, y)`` of the robot at reset and after every step (for plots).
         goal: ``(x, y)`` of the goal.
+        pedestrian_tracks: ``(x, y)`` of every pedestrian at reset and after every step
+            (``((x, y), ...)`` per step; NaN for an inactive one), recorded only when asked
+            (:func:`tentarl.evaluation.run_episodes` ``record_pedestrians=True``: failure pictures).
 
     Examples:
         >>> from tentarl.evaluation.metrics import EpisodeLog
@@ -97,6 +100,7 @@ class EpisodeLog:
     positions: tuple[tuple[float, float], ...] = field(default=(), repr=False)
     goal: tuple[float, float] | None = None
     causes: tuple[str, ...] = ()
+    pedestrian_tracks: tuple[tuple[tuple[float, float], ...], ...] = field(default=(), repr=False)
 
     def __post_init__(self) -> None:
         if self.outcome not in OUTCOMES:

@@ -43,6 +43,7 @@ def run_episodes(
     progress: Callable[[int, int], None] | None = None,
     spl_reference: str = "geodesic",
     spl_inflation: float = 0.2,
+    record_pedestrians: bool = False,
 ) -> list[EpisodeLog]:
     """One episode per world of ``env`` with ``policy``; returns their logs (world order).
 
@@ -58,6 +59,8 @@ def run_episodes(
             walls and ground obstacles, :mod:`tentarl.evaluation.geodesic`) or ``"straight"``
             (the start-goal distance); the goal tolerance is subtracted from either.
         spl_inflation: obstacle inflation of the geodesic (m; the robot's half-width).
+        record_pedestrians: keep every pedestrian's position at every step in the logs
+            (``EpisodeLog.pedestrian_tracks``; for pictures of failures).
 
     Examples:
         >>> from tentarl.envs import make_env
@@ -89,6 +92,16 @@ def run_episodes(
     causes: list[tuple[str, ...]] = [()] * n
     path = [0.0] * n
     active = torch.ones(n, dtype=torch.bool)
+    tracks: list[list[tuple[tuple[float, float], ...]]] = [[] for _ in range(n)]
+
+    def record(state: Any, worlds: list[int]) -> None:
+        xy = state.get("pedestrians")[..., :2].to(torch.float64).cpu()
+        xy = torch.where(state.get("pedestrians_active").cpu()[..., None], xy, math.nan)
+        for i in worlds:
+            tracks[i].append(tuple((float(x), float(y)) for x, y in xy[i].tolist()))
+
+    if record_pedestrians:
+        record(td, list(range(n)))
     with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
         for t in range(limit):
             td = policy(td)
@@ -99,6 +112,8 @@ def run_episodes(
             p = nxt.get("robot_pose").cpu()
             closest = nxt.get(("metrics", "closest_pedestrian")).reshape(n).cpu()
             length = nxt.get(("metrics", "path_length")).reshape(n).cpu()
+            if record_pedestrians:
+                record(nxt, torch.nonzero(active).view(-1).tolist())
             for i in torch.nonzero(active).view(-1).tolist():
                 steps[i] = t + 1
                 positions[i].append((float(p[i, 0]), float(p[i, 1])))
@@ -138,7 +153,7 @@ def run_episodes(
             outcome=outcome[i] or "timeout", causes=causes[i], steps=steps[i], dt=dt, path_length=path[i],
             shortest_path=max(reference[i] - tolerance, 0.0), pedestrian_distance=tuple(ped_dist[i]),
             map=map_name, episode=i, positions=tuple(positions[i]),
-            goal=(float(goal[i, 0]), float(goal[i, 1])),
+            goal=(float(goal[i, 0]), float(goal[i, 1])), pedestrian_tracks=tuple(tracks[i]),
         ))
     return logs
 
