@@ -362,7 +362,16 @@ class WarpWorlds:
         pm = torch.tensor(self._pool_mocap, dtype=torch.long)
         self.mocap_pos[:, pm] = torch.as_tensor(place.pos, dtype=torch.float32, device=dev)
         self.mocap_quat[:, pm] = torch.as_tensor(place.quat, dtype=torch.float32, device=dev)
-        self.mocap_pos[:, self._ped_mocap.to(dev)] = torch.tensor(_PARK, dtype=torch.float32, device=dev)
+        # index lists and constants used per step, on the device once (a host list indexing a CUDA
+        # tensor is a host -> device copy at every call)
+        self._ped_mocap = self._ped_mocap.to(dev)
+        self._park = torch.tensor(_PARK, dtype=torch.float32, device=dev)
+        self._qpos_base_t, self._dof_base_t = (torch.tensor(v, dtype=torch.long, device=dev)
+                                               for v in (self.qpos_base, self.dof_base))
+        self._ctrl_drive_t = torch.tensor(self.ctrl_drive, dtype=torch.long, device=dev)
+        self._qpos_joints_t, self._dof_joints_t = (torch.tensor(v, dtype=torch.long, device=dev)
+                                                   for v in (self.qpos_joints, self.dof_joints))
+        self.mocap_pos[:, self._ped_mocap] = self._park
         self.ped_valid = self.ped_valid.to(dev)
         self._ped_z = ped_z.to(dev, torch.float32)
         self._is_robot_geom = torch.zeros(m.ngeom + 1, dtype=torch.bool, device=dev)
@@ -410,13 +419,13 @@ class WarpWorlds:
         mask = mask.to(self.device, torch.bool)
         poses = poses.to(self.device, torch.float32)
         keep = ~mask[:, None]
-        qb, db = self.qpos_base, self.dof_base
+        qb, db, cd = self._qpos_base_t, self._dof_base_t, self._ctrl_drive_t
         self.qpos[:, qb] = torch.where(keep, self.qpos[:, qb], poses)
         self.qvel[:, db] = self.qvel[:, db].masked_fill(mask[:, None], 0.0)
         self.qacc_warmstart[:, db] = self.qacc_warmstart[:, db].masked_fill(mask[:, None], 0.0)
-        self.ctrl[:, self.ctrl_drive] = self.ctrl[:, self.ctrl_drive].masked_fill(mask[:, None], 0.0)
+        self.ctrl[:, cd] = self.ctrl[:, cd].masked_fill(mask[:, None], 0.0)
         if self._joint_targets is not None:
-            qj, dj = self.qpos_joints, self.dof_joints
+            qj, dj = self._qpos_joints_t, self._dof_joints_t
             self.qpos[:, qj] = torch.where(keep, self.qpos[:, qj], self._joint_targets)
             self.qvel[:, dj] = self.qvel[:, dj].masked_fill(mask[:, None], 0.0)
             self.qacc_warmstart[:, dj] = self.qacc_warmstart[:, dj].masked_fill(mask[:, None], 0.0)
@@ -440,10 +449,10 @@ class WarpWorlds:
         if p == 0:
             return
         dev = self.device
-        ids = self._ped_mocap[:p].to(dev)
+        ids = self._ped_mocap[:p]
         active = active.to(dev) & self.ped_valid[:, :p]
         pos = torch.cat([xy.to(dev, torch.float32), self._ped_z[:, None, None].expand(-1, p, 1)], dim=-1)
-        pos = torch.where(active[..., None], pos, torch.tensor(_PARK, dtype=torch.float32, device=dev))
+        pos = torch.where(active[..., None], pos, self._park)
         half = yaw.to(dev, torch.float32) / 2
         quat = torch.stack([torch.cos(half), torch.zeros_like(half), torch.zeros_like(half), torch.sin(half)], dim=-1)
         self.mocap_pos[:, ids] = pos
@@ -461,7 +470,7 @@ class WarpWorlds:
 
     def joint_positions(self) -> torch.Tensor:
         """``[N, J]`` positions of the robot's non-base joints."""
-        return self.qpos[:, self.qpos_joints]
+        return self.qpos[:, self._qpos_joints_t]
 
     def site_pose(self, site: str) -> tuple[torch.Tensor, torch.Tensor]:
         """``(position [N, 3], rotation [N, 3, 3])`` of a sensor site (world = map frame)."""

@@ -80,6 +80,7 @@ class WarpBackend:
         ped[torch.as_tensor(m.geom_group == _GROUP_PEDESTRIAN)] = True
         self._pedestrian_geom = ped.to(self.device)
         self._directions: dict[int, tuple[object, torch.Tensor]] = {}
+        self._joint_cols: dict[tuple[str, ...], torch.Tensor] = {}
 
     def _t(self, x, dtype=torch.float32) -> torch.Tensor:
         return torch.as_tensor(x).to(self.device, dtype)
@@ -137,7 +138,11 @@ class WarpBackend:
 
     def joint_positions(self, names: Sequence[str]) -> torch.Tensor:
         """``[N, J]`` float64 positions of the robot joints ``names``."""
-        cols = [self.worlds.joint_names.index(j) for j in names]
+        key = tuple(names)
+        cols = self._joint_cols.get(key)
+        if cols is None:  # the column indices on the device, once per list of names
+            cols = self._joint_cols[key] = torch.tensor([self.worlds.joint_names.index(j) for j in key],
+                                                        dtype=torch.long, device=self.device)
         return self.worlds.joint_positions()[:, cols].double()
 
     def contacts(self) -> tuple[torch.Tensor, torch.Tensor]:

@@ -1,0 +1,202 @@
+"""The warp env's step and reset stay on the backend's device: no host round trip (issue 11).
+
+On Warp's CPU device a device -> host copy cannot be seen, so the check is structural: inside
+the env's ``_step`` / ``_reset`` every way of reading a tensor back into Python or numpy
+(``.numpy``, ``.item``, ``.tolist``, ``.cpu``, ``__array__``, ``bool()/int()/float()`` of a
+tensor) and, in ``_step``, every host -> device tensor construction from numpy or Python data
+raises. The guard is shown to bite on the MuJoCo C env, which does read its actions with
+``.numpy()``. With CUDA the same rollout runs under ``torch.cuda.set_sync_debug_mode("error")``
+(marked ``cuda``, skipped without a GPU).
+
+The warp env of a module-scoped fixture loads Warp's cached kernels (about 10 s on 2 cores once
+``~/.cache/warp`` holds them; minutes on a fresh machine).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+
+import numpy as np
+import pytest
+import torch
+
+from tentarl.sim.maps import load_map
+from tentarl.sim.pedestrians import PedestrianSimulator
+from tentarl.sim.procedural import random_room
+
+_READS = ("numpy", "item", "tolist", "cpu", "__array__", "__bool__", "__int__", "__float__")
+
+
+class HostRoundTrip(AssertionError):
+    """A tensor was read back to the host (or host data sent to the device) inside the guard."""
+
+
+@contextlib.contextmanager
+def _no_host_round_trip(monkeypatch, *, constructions: bool):
+    """Makes every host read of a tensor raise :class:`HostRoundTrip` while active."""
+    with monkeypatch.context() as mp:
+        for name in _READS:
+            def read(self, *args, _name=name, **kwargs):
+                raise HostRoundTrip(f"Tensor.{_name} called on a {tuple(self.shape)} {self.dtype} tensor")
+
+            mp.setattr(torch.Tensor, name, read)
+
+        def from_numpy(*args, **kwargs):
+            raise HostRoundTrip("torch.from_numpy")
+
+        mp.setattr(torch, "from_numpy", from_numpy)
+        if constructions:
+            for fn in ("as_tensor", "tensor"):
+                orig = getattr(torch, fn)
+
+                def build(data, *args, _orig=orig, _fn=fn, **kwargs):
+                    if not isinstance(data, torch.Tensor):
+                        raise HostRoundTrip(f"torch.{_fn} of a {type(data).__name__}")
+                    return _orig(data, *args, **kwargs)
+
+                mp.setattr(torch, fn, build)
+        yield
+
+
+def _guard(monkeypatch, env) -> dict[str, int]:
+    """Wraps ``env._step`` and ``env._reset`` in the guard; returns their call counts."""
+    calls = {"_step": 0, "_reset": 0}
+    for name in calls:
+        inner = getattr(env, name)
+
+        @functools.wraps(inner)
+        def guarded(*args, _inner=inner, _name=name, **kwargs):
+            calls[_name] += 1
+            with _no_host_round_trip(monkeypatch, constructions=_name == "_step"):
+                return _inner(*args, **kwargs)
+
+        monkeypatch.setattr(env, name, guarded)
+    return calls
+
+
+@pytest.fixture(scope="module")
+def warp_env():
+    pytest.importorskip("mujoco_warp", reason="the 'warp' extra (mujoco-warp) is not installed")
+    from tentarl.envs import NavigationEnv
+
+    env = NavigationEnv([load_map("t2d"), load_map("t2d"), load_map("t0s")], backend="warp", seed=5)
+    yield env
+    env.close()
+
+
+def test_the_guard_catches_the_c_backends_host_reads(monkeypatch):
+    from tentarl.envs import make_env
+
+    env = make_env(map="t0s", num_envs=2, seed=0)
+    assert not env.device_resident
+    td = env.reset()
+    _guard(monkeypatch, env)
+    td["action"] = torch.zeros(2, dtype=torch.int64)
+    with pytest.raises(HostRoundTrip, match=r"Tensor\.numpy"):
+        env.step(td)
+    env.close()
+
+
+def test_warp_env_state_lives_on_the_backend_device(warp_env):
+    env, dev = warp_env, warp_env.physics.device
+    assert env.device_resident
+    assert env._generator.device == dev
+    for t in (env._goal, env._prev_dist, env._path_length, env._steps, env._prev_xy, env._actions_t,
+              env._ped_yaw, env._lidar_dirs, env.pedestrian_sim.positions, env.pedestrian_sim.active):
+        assert t.device == dev
+    assert env._goal.dtype == env._prev_dist.dtype == env._actions_t.dtype == torch.float64
+    assert all(w.device == dev for _, w in env._map_groups_t)
+
+
+def test_warp_step_and_reset_read_nothing_back_to_the_host(monkeypatch, warp_env):
+    env = warp_env
+    calls = _guard(monkeypatch, env)
+    r = env.rollout(6, break_when_any_done=False)  # a full reset, then 6 steps
+    assert calls == {"_step": 6, "_reset": 1}
+    assert r["next", "robot_pose"].shape == (3, 6, 3)
+    assert r["next", "robot_pose"].device == env.device
+    # a partial reset (as a collector issues after an episode ends) in worlds 0 and 2 only
+    td = r[:, -1]["next"].clone()
+    before = env._goal.clone()
+    td["_reset"] = torch.tensor([[True], [False], [True]])
+    out = env.reset(td)
+    assert calls["_reset"] == 2
+    assert torch.equal(env._goal[1], before[1])
+    assert out["metrics", "step_count"].view(-1)[[0, 2]].eq(0).all()
+    assert torch.isfinite(out["sensors", "lidar_ranges"][[0, 2]]).any()
+    # and it goes on stepping from there
+    td = out.clone()
+    td["action"] = torch.full((3,), env.primitives.rest_action_index)
+    env.step(td)
+    assert calls["_step"] == 7
+
+
+@pytest.mark.cuda
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
+def test_warp_step_does_not_synchronise_on_cuda(monkeypatch):
+    pytest.importorskip("mujoco_warp", reason="the 'warp' extra (mujoco-warp) is not installed")
+    from tentarl.envs import NavigationEnv
+
+    env = NavigationEnv([load_map("t2d")] * 4, backend="warp", device="cuda", seed=5)
+    assert env.device_resident and env._sim_device.type == "cuda"
+    env.rollout(3, break_when_any_done=False)  # warm-up: CUDA graph capture, ray buffers
+    inner = env._step
+
+    def strict(td):
+        torch.cuda.set_sync_debug_mode("error")
+        try:
+            return inner(td)
+        finally:
+            torch.cuda.set_sync_debug_mode("default")
+
+    monkeypatch.setattr(env, "_step", strict)
+    r = env.rollout(10, break_when_any_done=False)
+    torch.cuda.synchronize()
+    assert r["next", "reward"].device.type == "cuda"
+    assert torch.isfinite(r["next", "robot_pose"]).all()
+    env.close()
+
+
+def test_sync_free_pedestrians_never_read_the_device(monkeypatch):
+    """``sync_free`` (the CUDA default) draws random goals without ``bool(reached.any())``;
+    agents still get new goals on arrival and the fixed routes are unchanged."""
+    spec = random_room(seed=2, size=(8.0, 6.0), num_obstacles=4, num_pedestrians=3, pedestrian_route="random_goals",
+                       speed_mean=0.6, speed_std=0.0)
+    sim = PedestrianSimulator([spec], sync_free=True)
+    assert sim.sync_free and not PedestrianSimulator([spec]).sync_free  # CPU default: off
+    sim.reset(torch.tensor([True]), generator=torch.Generator().manual_seed(0))
+    targets = {tuple(sim.targets[0, 0].tolist())}
+    for _ in range(600):
+        with _no_host_round_trip(monkeypatch, constructions=True):
+            sim.step(0.15)
+        targets.add(tuple(sim.targets[0, 0].tolist()))
+    assert len(targets) >= 3
+    assert torch.isfinite(sim.positions).all()
+    with pytest.raises(HostRoundTrip, match=r"__bool__"):  # the CPU default reads reached.any()
+        off = PedestrianSimulator([spec])
+        off.reset(torch.tensor([True]), generator=torch.Generator().manual_seed(0))
+        with _no_host_round_trip(monkeypatch, constructions=True):
+            off.step(0.15)
+    # no random goals: the flag changes nothing
+    fixed = [PedestrianSimulator([load_map("t2d")], sync_free=f) for f in (False, True)]
+    for s in fixed:
+        s.reset(torch.tensor([True]), generator=torch.Generator().manual_seed(3))
+        for _ in range(20):
+            s.step(0.15)
+    assert torch.equal(fixed[0].state, fixed[1].state)
+
+
+def test_sync_free_must_be_a_bool():
+    with pytest.raises(ValueError, match=r"sync_free: expected a bool or None, got 'yes'"):
+        PedestrianSimulator([load_map("t0s")], sync_free="yes")
+
+
+def test_numpy_is_still_what_the_c_backend_uses():
+    # the default path is untouched: its action table stays a float64 numpy array
+    from tentarl.envs import make_env
+
+    env = make_env(map="t0s", num_envs=1, seed=0)
+    assert isinstance(env._actions, np.ndarray) and env._actions.dtype == np.float64
+    assert env._generator.device.type == "cpu"
+    env.close()
