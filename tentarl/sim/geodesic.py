@@ -40,6 +40,9 @@ __all__ = ["FreeSpace", "free_space", "occupancy_raster", "shortest_path_lengths
 _MOVES = [(1, 0), (0, 1), (-1, 0), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1),
           (2, 1), (1, 2), (-1, 2), (-2, 1), (-2, -1), (-1, -2), (1, -2), (2, -1)]
 
+#: Shortest-path trees (one per goal cell) a FreeSpace keeps for re-plans towards the same goal.
+_TREES_KEPT = 64
+
 
 def _free_graph(free: np.ndarray, resolution: float):
     """The 16-neighbour graph (``scipy.sparse`` CSR, edge weights in m) over the free cells of
@@ -158,7 +161,7 @@ def shortest_path_lengths(
     goal_keys, goal_inverse = np.unique(np.round(goals_a, 6), axis=0, return_inverse=True)
     goal_cells = cell_of(goal_keys)
     start_cells = cell_of(starts_a)
-    dist = dijkstra(graph, directed=False, indices=goal_cells)  # [G, n]
+    dist = dijkstra(graph, directed=True, indices=goal_cells)  # the graph holds both directions  # [G, n]
     out = dist[goal_inverse.reshape(-1), start_cells]
     out = np.where(np.isfinite(out), out, straight)
     return np.maximum(out, straight)
@@ -213,6 +216,7 @@ class FreeSpace:
         else:
             self._nearest_free = None
         self._graph = None
+        self._trees: dict[int, np.ndarray] = {}  # goal cell -> predecessors (most recent last)
 
     @property
     def graph(self):
@@ -261,7 +265,7 @@ class FreeSpace:
         from scipy.sparse.csgraph import dijkstra
 
         tx, ty = self.snap(targets)
-        dist = dijkstra(self.graph, directed=False, indices=self.index[tx, ty])  # [G, n_free]
+        dist = dijkstra(self.graph, directed=True, indices=self.index[tx, ty])  # [G, n_free]; both directions stored
         out = np.full((len(tx), *self.shape), np.inf)
         out[:, self.free] = dist
         return out
@@ -295,7 +299,13 @@ class FreeSpace:
         (sx,), (sy,) = self.snap([start])
         (gx,), (gy,) = self.snap([goal])
         s, t = int(self.index[sx, sy]), int(self.index[gx, gy])
-        _, pred = dijkstra(self.graph, directed=False, indices=t, return_predecessors=True)
+        pred = self._trees.pop(t, None)  # the shortest-path tree towards t (re-plans keep their goal)
+        if pred is None:
+            # the graph stores both directions of every edge: directed=True skips scipy's transpose
+            _, pred = dijkstra(self.graph, directed=True, indices=t, return_predecessors=True)
+        self._trees[t] = pred
+        while len(self._trees) > _TREES_KEPT:
+            self._trees.pop(next(iter(self._trees)))
         if s != t and pred[s] < 0:
             return None
         chain = [s]
@@ -305,14 +315,24 @@ class FreeSpace:
         pts = self.centres(cells[:, 0], cells[:, 1])
         keep = [0]
         while keep[-1] < len(pts) - 1:  # string pulling: jump to the farthest visible cell
-            i = keep[-1]
-            j = len(pts) - 1
-            while j > i + 1 and not self.segment_free(pts[i], pts[j]):
-                j -= 1
-            keep.append(j)
+            keep.append(self._farthest_visible(pts, keep[-1]))
         out = pts[keep]
         out[0], out[-1] = start, goal
         return out
+
+    def _farthest_visible(self, pts: np.ndarray, i: int) -> int:
+        # the largest j > i + 1 whose segment from pts[i] is free (else i + 1): every segment
+        # sampled as segment_free does (a quarter cell; shorter ones repeat their end point)
+        a, b = pts[i], pts[i + 2:]
+        if not len(b):
+            return i + 1
+        counts = np.maximum(2, np.ceil(np.hypot(*(b - a).T) / (self.resolution / 4)).astype(np.int64) + 1)
+        k = np.arange(int(counts.max()))[None, :]
+        t = (np.minimum(k, counts[:, None] - 1) / (counts[:, None] - 1))[..., None]   # [M, S, 1]
+        samples = a + t * (b - a)[:, None, :]
+        free = self.is_free(samples.reshape(-1, 2)).reshape(samples.shape[:2]).all(axis=1)
+        seen = np.flatnonzero(free)
+        return i + 2 + int(seen[-1]) if seen.size else i + 1
 
     def segment_free(self, a: Sequence[float], b: Sequence[float]) -> bool:
         """Whether every cell along the segment ``a``-``b`` (sampled at a quarter cell) is free."""
