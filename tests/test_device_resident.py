@@ -32,10 +32,40 @@ class HostRoundTrip(AssertionError):
     """A tensor was read back to the host (or host data sent to the device) inside the guard."""
 
 
+def _has_mask(index) -> bool:
+    items = index if isinstance(index, tuple) else (index,)
+    return any(isinstance(i, torch.Tensor) and i.dtype == torch.bool for i in items)
+
+
 @contextlib.contextmanager
-def _no_host_round_trip(monkeypatch, *, constructions: bool):
-    """Makes every host read of a tensor raise :class:`HostRoundTrip` while active."""
+def _no_host_round_trip(monkeypatch, *, constructions: bool, waits: bool = False):
+    """Makes every host read of a tensor raise :class:`HostRoundTrip` while active.
+
+    With ``waits`` also every op whose output size depends on the data (``nonzero``, bool-mask
+    indexing, ``masked_select``, ``unique``): on CUDA each of them waits for the device.
+    """
     with monkeypatch.context() as mp:
+        if waits:
+            def refuse(*args, _name="", **kwargs):
+                raise HostRoundTrip(f"{_name}: its output size depends on the data")
+
+            for name in ("nonzero", "masked_select", "unique"):
+                mp.setattr(torch.Tensor, name, functools.partial(refuse, _name=f"Tensor.{name}"))
+                mp.setattr(torch, name, functools.partial(refuse, _name=f"torch.{name}"))
+            get, put = torch.Tensor.__getitem__, torch.Tensor.__setitem__
+
+            def getitem(self, index):
+                if _has_mask(index):
+                    raise HostRoundTrip("indexing by a bool mask")
+                return get(self, index)
+
+            def setitem(self, index, value):
+                if _has_mask(index):
+                    raise HostRoundTrip("assigning through a bool mask")
+                return put(self, index, value)
+
+            mp.setattr(torch.Tensor, "__getitem__", getitem)
+            mp.setattr(torch.Tensor, "__setitem__", setitem)
         for name in _READS:
             def read(self, *args, _name=name, **kwargs):
                 raise HostRoundTrip(f"Tensor.{_name} called on a {tuple(self.shape)} {self.dtype} tensor")
@@ -59,7 +89,7 @@ def _no_host_round_trip(monkeypatch, *, constructions: bool):
         yield
 
 
-def _guard(monkeypatch, env) -> dict[str, int]:
+def _guard(monkeypatch, env, *, waits: bool = False) -> dict[str, int]:
     """Wraps ``env._step`` and ``env._reset`` in the guard; returns their call counts."""
     calls = {"_step": 0, "_reset": 0}
     for name in calls:
@@ -68,7 +98,7 @@ def _guard(monkeypatch, env) -> dict[str, int]:
         @functools.wraps(inner)
         def guarded(*args, _inner=inner, _name=name, **kwargs):
             calls[_name] += 1
-            with _no_host_round_trip(monkeypatch, constructions=_name == "_step"):
+            with _no_host_round_trip(monkeypatch, constructions=_name == "_step", waits=waits):
                 return _inner(*args, **kwargs)
 
         monkeypatch.setattr(env, name, guarded)
@@ -132,6 +162,51 @@ def test_warp_step_and_reset_read_nothing_back_to_the_host(monkeypatch, warp_env
     assert calls["_step"] == 7
 
 
+def test_sync_free_warp_env_never_waits_for_the_device(monkeypatch, warp_env):
+    """``sync_free`` (the CUDA default): no data-dependent sizes in a step or a partial reset,
+    no host -> device copy in either; the reset worlds get new starts, the others keep theirs."""
+    env = warp_env
+    td = env.reset()
+    assert not env.sync_free  # the CPU default: the C backend's draws, a partial reset selects by mask
+    td["_reset"] = torch.tensor([[False], [True], [False]])
+    with monkeypatch.context() as mp:
+        _guard(mp, env, waits=True)
+        with pytest.raises(HostRoundTrip, match=r"bool mask"):
+            env.reset(td)
+    env.reset()
+    monkeypatch.setattr(env, "sync_free", True)
+    monkeypatch.setattr(env.pedestrian_sim, "sync_free", True)
+    td = env.reset()
+    td["action"] = torch.full((3,), env.primitives.rest_action_index)
+    td = env.step_mdp(env.step(td))
+    calls = _guard(monkeypatch, env, waits=True)
+    # the same guard, here with the host -> device constructions refused in _reset too
+    inner = env._reset.__wrapped__
+
+    def strict_reset(*args, **kwargs):
+        calls["_reset"] += 1
+        with _no_host_round_trip(monkeypatch, constructions=True, waits=True):
+            return inner(*args, **kwargs)
+
+    monkeypatch.setattr(env, "_reset", strict_reset)
+    goal, steps = env._goal.clone(), env._steps.clone()
+    td["_reset"] = torch.tensor([[False], [True], [False]])
+    out = env.reset(td)
+    assert calls == {"_step": 0, "_reset": 1}
+    assert torch.equal(env._goal[[0, 2]], goal[[0, 2]]) and torch.equal(env._steps[[0, 2]], steps[[0, 2]])
+    assert int(env._steps[1]) == 0 and bool(torch.isfinite(out["sensors", "lidar_ranges"][1]).any())
+    out["action"] = torch.full((3,), env.primitives.rest_action_index)
+    env.rollout(3, break_when_any_done=False, tensordict=out, auto_reset=False)
+    assert calls["_step"] == 3
+
+
+def test_sync_free_needs_a_device_resident_backend():
+    from tentarl.envs import NavigationEnv
+
+    with pytest.raises(ValueError, match=r"sync_free=True needs a device-resident backend.*'mujoco'"):
+        NavigationEnv([load_map("t0s")], sync_free=True)
+
+
 @pytest.mark.cuda
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
 def test_warp_step_does_not_synchronise_on_cuda(monkeypatch):
@@ -139,7 +214,7 @@ def test_warp_step_does_not_synchronise_on_cuda(monkeypatch):
     from tentarl.envs import NavigationEnv
 
     env = NavigationEnv([load_map("t2d")] * 4, backend="warp", device="cuda", seed=5)
-    assert env.device_resident and env._sim_device.type == "cuda"
+    assert env.device_resident and env._sim_device.type == "cuda" and env.sync_free
     env.rollout(3, break_when_any_done=False)  # warm-up: CUDA graph capture, ray buffers
     inner = env._step
 
@@ -152,6 +227,20 @@ def test_warp_step_does_not_synchronise_on_cuda(monkeypatch):
 
     monkeypatch.setattr(env, "_step", strict)
     r = env.rollout(10, break_when_any_done=False)
+    torch.cuda.synchronize()
+    inner_reset = env._reset
+
+    def strict_reset(td=None, **kwargs):
+        torch.cuda.set_sync_debug_mode("error")
+        try:
+            return inner_reset(td, **kwargs)
+        finally:
+            torch.cuda.set_sync_debug_mode("default")
+
+    monkeypatch.setattr(env, "_reset", strict_reset)
+    td = r[:, -1]["next"].clone()
+    td["_reset"] = torch.tensor([[True], [False], [True], [False]], device=env.device)
+    env.reset(td)  # a partial reset: sync_free draws, no mask selection
     torch.cuda.synchronize()
     assert r["next", "reward"].device.type == "cuda"
     assert torch.isfinite(r["next", "robot_pose"]).all()

@@ -99,6 +99,12 @@ class NavigationEnv(EnvBase):
         seed: seed of the env's generator (starts, goals, pedestrians, sensor noise).
         device: device of the output tensors.
         backend: the physics backend's name (:data:`tentarl.envs.backends.BACKENDS`).
+        sync_free: (device-resident backends only) never wait for the device in a step or a
+            reset: a partial reset draws starts and goals for every world of a map and keeps
+            those of the reset worlds, and the pedestrians draw random goals at every sub-step
+            (:class:`tentarl.sim.pedestrians.PedestrianSimulator`). The same distributions,
+            another use of the generator. ``None``: on for a CUDA device, off elsewhere (where
+            the draws are then those of the C backend).
 
     Attributes:
         maps: the maps, one per world.
@@ -132,6 +138,7 @@ class NavigationEnv(EnvBase):
         seed: int = 0,
         device: torch.device | str = "cpu",
         backend: str = "mujoco",
+        sync_free: bool | None = None,
     ) -> None:
         maps = check_map_list(maps)
         self.config = config if config is not None else load_env_config("default")
@@ -145,6 +152,12 @@ class NavigationEnv(EnvBase):
         #: the env's own state lives on the backend's device (``backend="warp"``), see the module docstring
         self.device_resident = bool(getattr(self.physics, "device_resident", False))
         self._sim_device = torch.device(self.physics.device) if self.device_resident else torch.device("cpu")
+        if sync_free is not None and not isinstance(sync_free, bool):
+            raise ValueError(f"sync_free: expected a bool or None, got {sync_free!r}")
+        if sync_free and not self.device_resident:
+            raise ValueError(f"sync_free=True needs a device-resident backend ('warp'), got backend={backend!r}")
+        #: no step or reset waits for the device (see ``sync_free`` above)
+        self.sync_free = self._sim_device.type == "cuda" if sync_free is None else sync_free
         if self.device_resident:
             self._actions_t = self.primitives.actions.to(self._sim_device, torch.float64)
         self._build_sensors()
@@ -203,6 +216,7 @@ class NavigationEnv(EnvBase):
             avoid_walls=self.config.pedestrians_avoid_walls,
             react_to_robot=self.config.pedestrians_react_to_robot,
             device=self._sim_device,
+            sync_free=self.sync_free,
         )
         self._num_ped = self.pedestrian_sim.num_pedestrians
         # a worker thread overlaps the CPU's physics and pedestrians; CUDA work is queued anyway
@@ -499,8 +513,9 @@ class NavigationEnv(EnvBase):
 
         A full reset reads nothing back from the device. A partial one (``"_reset"``) selects
         the reset worlds of each map by a bool mask: the number of draws depends on how many
-        there are, so on CUDA that selection waits for the device (one sync per partial reset,
-        none per step).
+        there are, so on CUDA that selection would wait for the device; with :attr:`sync_free`
+        (the CUDA default) every world of a map draws and only the reset ones keep their draw,
+        and every world is sensed (EnvBase keeps the reset rows only).
         """
         n, dev = self.num_envs, self._sim_device
         mask = None
@@ -512,6 +527,11 @@ class NavigationEnv(EnvBase):
         gen = self._generator
         starts = torch.zeros(n, 3, dtype=torch.float64, device=dev)
         for m, worlds in self._map_groups_t:
+            if self.sync_free and not full:
+                s, g = m.sample_start_goal(gen, int(worlds.numel()), dtype=torch.float64, device=dev)
+                starts[worlds] = s  # reset_robots reads the rows of the mask only
+                self._goal[worlds] = torch.where(mask[worlds][:, None], g, self._goal[worlds])
+                continue
             sel = worlds if full else worlds[mask[worlds]]
             if sel.numel():
                 s, g = m.sample_start_goal(gen, int(sel.numel()), dtype=torch.float64, device=dev)
@@ -527,7 +547,7 @@ class NavigationEnv(EnvBase):
         self._path_length = torch.where(mask, torch.zeros_like(self._path_length), self._path_length)
         self._steps = torch.where(mask, torch.zeros_like(self._steps), self._steps)
         self._prev_xy = torch.where(mask[:, None], pose[:, :2], self._prev_xy)
-        idx = None if full else mask.nonzero().view(-1)
+        idx = None if full or self.sync_free else mask.nonzero().view(-1)
         sensed = self._sense(None if idx is None or idx.numel() == n else idx)
         td = self._observe(sensed, pose, vel, StepOutcome.none(n, device=dev), None)
         false = torch.zeros(n, 1, dtype=torch.bool, device=self.device)

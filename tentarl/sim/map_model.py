@@ -60,6 +60,18 @@ MAX_PEDESTRIAN_SIZE = 3.0
 MAX_GROUP_SIZE = 100
 #: Tolerance (m) for obstacles touching the bounds or walls (the source footprints are rounded).
 _TOL = 0.05
+# region tables [K, 4] (x0, x1, y0, y1) float64 per (regions, device): built once, so that a
+# reset on a CUDA device copies nothing from the host (the tensors are only read)
+_REGION_TABLES: dict[tuple, torch.Tensor] = {}
+
+
+def _region_table(regions: tuple, device: torch.device) -> torch.Tensor:
+    key = (regions, str(device))
+    table = _REGION_TABLES.get(key)
+    if table is None:
+        table = _REGION_TABLES[key] = torch.tensor(
+            [[r.x[0], r.x[1], r.y[0], r.y[1]] for r in regions], dtype=torch.float64, device=device)
+    return table
 
 Vec2 = tuple[float, float]
 
@@ -554,7 +566,7 @@ class MapSpec:
         if not isinstance(n, int) or isinstance(n, bool) or n < 0:
             raise ValueError(f"n: expected a non-negative integer, got {n!r}")
         gdev = generator.device
-        starts = torch.tensor([[r.x[0], r.x[1], r.y[0], r.y[1]] for r in self.start_regions], dtype=torch.float64, device=gdev)
+        starts = _region_table(tuple(self.start_regions), gdev)
         k = starts.shape[0]
         s_idx = torch.randint(0, k, (n,), generator=generator, device=gdev)
         u = torch.rand(n, 2, generator=generator, device=gdev, dtype=torch.float64)
@@ -570,7 +582,7 @@ class MapSpec:
             goals = starts
             g_idx = (s_idx + 1 + torch.randint(0, k - 1, (n,), generator=generator, device=gdev)) % k
         else:
-            goals = torch.tensor([[r.x[0], r.x[1], r.y[0], r.y[1]] for r in self.goal_regions], dtype=torch.float64, device=gdev)
+            goals = _region_table(tuple(self.goal_regions), gdev)
             g_idx = torch.randint(0, goals.shape[0], (n,), generator=generator, device=gdev)
         v = torch.rand(n, 2, generator=generator, device=gdev, dtype=torch.float64)
         gbox = goals[g_idx]
