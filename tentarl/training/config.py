@@ -237,7 +237,12 @@ class TrainConfig:
         update_threads: torch threads of the PPO update in the training process (``None``: every
             core, ``os.cpu_count()``): the collector's worker processes wait while it runs, so
             it can use the cores they step the worlds on (0.93 s -> 0.64 s per 2,048-frame
-            update of ``ppo=fast`` on 2 cores).
+            update of ``ppo=fast`` on 2 idle cores). On cores other programs share, use 1:
+            OpenMP threads that wait for a descheduled sibling made some updates 10x slower.
+        start_method: how the collector's worker processes start (``multiprocessing``):
+            ``forkserver`` (forks them from a server that imported torch, torchrl and tentarl
+            once: a fresh set of worlds costs about 7 s less of CPU than with ``spawn`` on the
+            2-core machine), ``spawn`` or ``fork``; set only when the program has not chosen one.
         output_dir: run folder (``None``: :attr:`run_dir`'s default); an existing one resumes.
         log_interval: iterations between logged rows (``log.csv`` and the logger's).
         logger: the torchrl logger of the scalars besides ``log.csv``: ``tensorboard``, ``csv``,
@@ -275,6 +280,7 @@ class TrainConfig:
     ray_address: str | None = None
     threads: int | None = DEFAULT_THREADS
     update_threads: int | None = None
+    start_method: str = "forkserver"
     output_dir: str | None = None
     log_interval: int = 1
     logger: str = "tensorboard"
@@ -304,6 +310,8 @@ class TrainConfig:
         if self.logger not in LOGGERS:
             raise ValueError(f"logger must be one of {sorted(LOGGERS)}, got {self.logger!r}")
         _check_int("train", "checkpoint_interval", self.checkpoint_interval, 1)
+        if self.start_method not in ("forkserver", "spawn", "fork"):
+            raise ValueError(f"start_method must be 'forkserver', 'spawn' or 'fork', got {self.start_method!r}")
         for name in ("threads", "update_threads"):
             if getattr(self, name) is not None:
                 _check_int("train", name, getattr(self, name), 1)

@@ -30,7 +30,7 @@ from tentarl.training.logging import ProgressBar, RunLogger
 from tentarl.training.stats import episode_stats
 from tentarl.transforms import FRAMES_KEY, VECTOR_KEYS
 
-__all__ = ["make_training_env", "episode_stats", "PPOTrainer", "train"]
+__all__ = ["make_training_env", "episode_stats", "PPOTrainer", "train", "use_start_method"]
 
 
 def make_training_env(config: TrainConfig, map_name: str, *, num_envs: int, seed: int) -> TransformedEnv:
@@ -60,6 +60,35 @@ def _env_factory(config: TrainConfig, map_name: str, num_envs: int, seed: int):
     return make_training_env(config, map_name, num_envs=num_envs, seed=seed)
 
 
+#: What a forkserver imports once, before it forks the collector's workers.
+FORKSERVER_PRELOAD = ("torch", "torchrl.envs", "tentarl.envs", "tentarl.transforms", "tentarl.training.ppo")
+
+
+def use_start_method(method: str) -> str:
+    """Sets the ``multiprocessing`` start method of the collector's workers unless the program
+    chose one already (TorchRL's collectors follow it); returns the method in force.
+
+    ``forkserver`` preloads :data:`FORKSERVER_PRELOAD`; where it is not available ``spawn`` is used.
+
+    Examples:
+        >>> import multiprocessing as mp
+        >>> from tentarl.training.ppo import use_start_method
+        >>> use_start_method("forkserver") == mp.get_start_method()
+        True
+    """
+    import multiprocessing as mp
+
+    current = mp.get_start_method(allow_none=True)
+    if current is not None:
+        return current
+    if method not in mp.get_all_start_methods():
+        method = "spawn"
+    if method == "forkserver":
+        mp.set_forkserver_preload(list(FORKSERVER_PRELOAD))
+    mp.set_start_method(method)
+    return method
+
+
 class PPOTrainer:
     """One PPO run: networks, optimiser, curriculum, logs and checkpoints in ``output_dir``.
 
@@ -86,6 +115,8 @@ class PPOTrainer:
         os.makedirs(self.output_dir, exist_ok=True)
         if config.threads is not None:
             torch.set_num_threads(config.threads)
+        if config.use_multi_collector:
+            use_start_method(config.start_method)
         torch.manual_seed(config.seed)
         self.device = torch.device(config.device)
         self.curriculum = make_curriculum(config.curriculum)
