@@ -289,3 +289,29 @@ def test_numpy_is_still_what_the_c_backend_uses():
     assert isinstance(env._actions, np.ndarray) and env._actions.dtype == np.float64
     assert env._generator.device.type == "cpu"
     env.close()
+
+
+def test_training_env_on_the_warp_backend_is_device_resident(monkeypatch):
+    """``tentarl-train backend=warp env_device=D``: the recipe's env is the device path, and its
+    transformed step (``laser_fc``'s observation transforms included) reads nothing back."""
+    pytest.importorskip("mujoco_warp", reason="the 'warp' extra (mujoco-warp) is not installed")
+    from tentarl.training import load_config, make_training_env
+
+    cfg = load_config(["recipe=laser_fc", "backend=warp", "env_device=cpu"])
+    env = make_training_env(cfg, "t0s", num_envs=2, seed=0)
+    base = env.base_env
+    assert base.device_resident and base.physics.device == torch.device(cfg.env_device)
+    td = env.reset()
+    td["action"] = torch.zeros(2, dtype=torch.int64)
+    with _no_host_round_trip(monkeypatch, constructions=True):
+        out = env._step(td)
+    assert out["observation"].shape == (2, 450)
+    env.close()
+
+
+@pytest.mark.skipif(torch.cuda.is_available(), reason="checks the error on a machine without CUDA")
+def test_env_device_cuda_without_cuda_is_named_before_anything_is_built():
+    from tentarl.training import load_config
+
+    with pytest.raises(ValueError, match=r"env_device='cuda' but CUDA is not available"):
+        load_config(["backend=warp", "env_device=cuda"])
