@@ -17,6 +17,17 @@ One step of all ``N`` worlds (``batch_size = [N]``):
 5. reward (:mod:`tentarl.envs.rewards`): the named terms progress, step, goal, failure,
    timeout, and ``reward`` their sum.
 
+Devices: with the default MuJoCo C backend the env's state and computation live on the CPU in
+float64 and the outputs move to ``device`` at the end (bit for bit what they always were). With
+a device-resident backend (``backend="warp"``: ``env.device_resident``) all of the above runs in
+torch on the backend's device, which is ``device``: the episode state, the generator of the
+start/goal draws, pedestrians and sensor noise, the pedestrians, the sensor processing, the
+outcomes, the reward terms and the action table; the backend takes and returns torch tensors
+there and nothing is read back to the host in a step (tests/test_device_resident.py). The
+state stays float64 as on the C path; what MJWarp computes (poses, contacts, ray distances) is
+float32. ``sync_free`` (the default on CUDA) also keeps partial resets from waiting for the
+device, at the price of drawing starts/goals for every world of a map (see :class:`NavigationEnv`).
+
 Output keys (all float32 unless said; positions in each map's own frame unless "R"):
 
 - ``("sensors", "lidar_ranges")`` [N, B] m (+inf no return, nan dropped or closer than
@@ -97,7 +108,8 @@ class NavigationEnv(EnvBase):
             :class:`tentarl.sim.robots.Robot`.
         config: an :class:`tentarl.envs.config.EnvConfig` (default: ``configs/env/default.yaml``).
         seed: seed of the env's generator (starts, goals, pedestrians, sensor noise).
-        device: device of the output tensors.
+        device: device of the output tensors (with ``backend="warp"`` also of the backend and of
+            the env's own state and computation).
         backend: the physics backend's name (:data:`tentarl.envs.backends.BACKENDS`).
         sync_free: (device-resident backends only) never wait for the device in a step or a
             reset: a partial reset draws starts and goals for every world of a map and keeps
@@ -116,6 +128,8 @@ class NavigationEnv(EnvBase):
         depth_camera: the :class:`tentarl.sensors.depth.DepthCameraConfig` or None.
         lidar_origin: ``(x, y)`` of the LiDAR in R (m), from the robot's kinematic chain.
         physics: the backend object (:mod:`tentarl.envs.backends`).
+        device_resident: the env's state and computation live on the backend's device.
+        sync_free: no step or reset waits for the device (``sync_free`` above).
 
     Examples:
         >>> import torch

@@ -27,6 +27,10 @@ with ``torch.as_tensor``):
                                                    sensor site
 ``cast(rays, worlds=None)``                        one :class:`RayHits` per :class:`RaySet`
 ``close()``                                        release threads
+``device``, ``device_resident``                    where the backend computes; ``True``: the env
+                                                   keeps its own state there too and hands over
+                                                   torch tensors on ``device`` (the warp backend;
+                                                   ``worlds`` may then be a bool mask ``[N]``)
 =================================================  ==============================================
 
 This one puts all worlds side by side in ONE ``MjModel``
@@ -113,6 +117,10 @@ class MujocoCBackend:
         mj_model, mj_data: the batched MuJoCo model and data.
         layout: the :class:`tentarl.sim.mjcf.WorldLayout` of the worlds in the model.
     """
+
+    #: the physics runs on the CPU; the env keeps its state there and moves its outputs
+    device = torch.device("cpu")
+    device_resident = False
 
     def __init__(
         self,
