@@ -162,6 +162,21 @@ def test_warp_step_and_reset_read_nothing_back_to_the_host(monkeypatch, warp_env
     assert calls["_step"] == 7
 
 
+def test_moving_sensor_mounts_stay_on_the_device(monkeypatch):
+    """stretch: the head camera's transform comes from the joints at every step (forward
+    kinematics in torch on the device; pytorch-kinematics' dict form would read indices back)."""
+    pytest.importorskip("mujoco_warp", reason="the 'warp' extra (mujoco-warp) is not installed")
+    from tentarl.envs import NavigationEnv
+
+    env = NavigationEnv([load_map("t2d")] * 2, robot="stretch", backend="warp", seed=1)
+    assert not env._mounts.is_static
+    calls = _guard(monkeypatch, env)
+    r = env.rollout(3, break_when_any_done=False)
+    assert calls == {"_step": 3, "_reset": 1}
+    assert r["next", "sensors", "depth_valid"].any()
+    env.close()
+
+
 def test_sync_free_warp_env_never_waits_for_the_device(monkeypatch, warp_env):
     """``sync_free`` (the CUDA default): no data-dependent sizes in a step or a partial reset,
     no host -> device copy in either; the reset worlds get new starts, the others keep theirs."""

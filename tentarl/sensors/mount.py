@@ -105,6 +105,7 @@ class SensorMounts:
         self.dtype = dtype
         self._static = {s: fk0[s].get_matrix().to(dtype) for s in self.sites} if not self.joint_names else None
         self._chain64 = self.chain.to(dtype=torch.float64)
+        self._site_frames = [int(self._chain64.frame_to_idx[s]) for s in self.sites]
 
     @property
     def is_static(self) -> bool:
@@ -149,8 +150,10 @@ class SensorMounts:
                 )
         if self._static is not None:
             return {s: t.to(q.device).expand(q.shape[0], 4, 4) for s, t in self._static.items()}
-        fk = self._chain_on(q.device).forward_kinematics(q.to(torch.float64))
-        return {s: fk[s].get_matrix().to(self.dtype) for s in self.sites}
+        # the tensor form of pytorch-kinematics' forward kinematics: its dict form reads every
+        # frame index back with ``.item()`` (a device -> host sync per frame on CUDA)
+        fk = self._chain_on(q.device).forward_kinematics_tensor(q.to(torch.float64))  # [F, B, 4, 4]
+        return {s: fk[i].to(self.dtype) for s, i in zip(self.sites, self._site_frames)}
 
     def _chain_on(self, device: torch.device) -> object:
         """The float64 chain on ``device`` (a copy per device, made once): no host round trip."""
