@@ -242,7 +242,9 @@ class TrainConfig:
         start_method: how the collector's worker processes start (``multiprocessing``):
             ``forkserver`` (forks them from a server that imported torch, torchrl and tentarl
             once: a fresh set of worlds costs about 7 s less of CPU than with ``spawn`` on the
-            2-core machine), ``spawn`` or ``fork``; set only when the program has not chosen one.
+            2-core machine), ``spawn`` or ``fork``. A run with a multi-process collector sets it
+            for the whole program (``multiprocessing.set_start_method(..., force=True)``:
+            importing torchrl has set ``spawn``).
         output_dir: run folder (``None``: :attr:`run_dir`'s default); an existing one resumes.
         log_interval: iterations between logged rows (``log.csv`` and the logger's).
         logger: the torchrl logger of the scalars besides ``log.csv``: ``tensorboard``, ``csv``,

@@ -65,27 +65,26 @@ FORKSERVER_PRELOAD = ("torch", "torchrl.envs", "tentarl.envs", "tentarl.transfor
 
 
 def use_start_method(method: str) -> str:
-    """Sets the ``multiprocessing`` start method of the collector's workers unless the program
-    chose one already (TorchRL's collectors follow it); returns the method in force.
+    """Sets the ``multiprocessing`` start method of the collector's workers (TorchRL's collectors
+    follow the global one; importing torchrl sets ``spawn``); returns the method in force.
 
-    ``forkserver`` preloads :data:`FORKSERVER_PRELOAD`; where it is not available ``spawn`` is used.
+    ``forkserver`` preloads :data:`FORKSERVER_PRELOAD`; where a method is not available ``spawn``
+    is used.
 
     Examples:
         >>> import multiprocessing as mp
         >>> from tentarl.training.ppo import use_start_method
-        >>> use_start_method("forkserver") == mp.get_start_method()
-        True
+        >>> use_start_method("spawn"), mp.get_start_method()
+        ('spawn', 'spawn')
     """
     import multiprocessing as mp
 
-    current = mp.get_start_method(allow_none=True)
-    if current is not None:
-        return current
     if method not in mp.get_all_start_methods():
         method = "spawn"
-    if method == "forkserver":
-        mp.set_forkserver_preload(list(FORKSERVER_PRELOAD))
-    mp.set_start_method(method)
+    if mp.get_start_method(allow_none=True) != method:
+        if method == "forkserver":
+            mp.set_forkserver_preload(list(FORKSERVER_PRELOAD))
+        mp.set_start_method(method, force=True)
     return method
 
 
