@@ -79,6 +79,9 @@ class EgoGrid:
         self.resolution = float(resolution)
         self.shape: tuple[int, int, int] = counts  # type: ignore[assignment]
         self.upper = tuple(l + c * self.resolution for l, c in zip(lo, counts))
+        # (dtype, device) -> (offset, dims, strides): built once per device, not at every call
+        self._constants: dict[tuple[torch.dtype, torch.device], tuple[torch.Tensor, ...]] = {}
+        self._boxes: dict[tuple[Box, torch.dtype, torch.device], tuple[torch.Tensor, torch.Tensor]] = {}
 
     def __repr__(self) -> str:
         ext = ", ".join(f"[{l:.2f}, {h:.2f}]" for l, h in zip(self.lower, self.upper))
@@ -175,12 +178,14 @@ class EgoGrid:
     def _flat_index(self, points: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """(flat index as float, inside mask) of points ``[..., 3]``; NaN and inf are outside."""
         inv = 1.0 / self.resolution
-        offset = torch.tensor([-l * inv for l in self.lower], dtype=points.dtype, device=points.device)
+        key = (points.dtype, points.device)
+        if key not in self._constants:
+            _, ny, nz = self.shape
+            self._constants[key] = tuple(torch.tensor(v, dtype=points.dtype, device=points.device) for v in
+                                         ([-l * inv for l in self.lower], list(self.shape), [ny * nz, nz, 1]))
+        offset, dims, strides = self._constants[key]
         ijk = torch.floor(points * inv + offset)
-        dims = torch.tensor(self.shape, dtype=points.dtype, device=points.device)
         inside = ((ijk >= 0) & (ijk < dims)).all(dim=-1)  # comparisons with NaN are False
-        _, ny, nz = self.shape
-        strides = torch.tensor([ny * nz, nz, 1], dtype=points.dtype, device=points.device)
         return ijk @ strides, inside
 
     def index_of(self, points: torch.Tensor) -> torch.Tensor:
@@ -232,15 +237,19 @@ class EgoGrid:
             >>> g.voxelize(pts, sigma_max=5.0).tolist()
             [[2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]]
         """
-        kept, rows, batch_shape, dtype = self._kept_indices(points, valid=valid, footprint=footprint,
-                                                            sigma_max=sigma_max)
+        # fixed shapes, no data-dependent op (nothing waits for a GPU): a dropped point writes
+        # into one extra slot past the last voxel, which is cut off
+        index, keep, rows, batch_shape, dtype = self._point_indices(points, valid=valid, footprint=footprint,
+                                                                    sigma_max=sigma_max)
         V = self.num_voxels
-        out = torch.zeros(rows * V, dtype=dtype, device=points.device)
+        index = torch.where(keep, index, rows * V).reshape(-1)
+        out = torch.zeros(rows * V + 1, dtype=dtype, device=points.device)
         if float(sigma_max) <= 1.0:
-            out.index_fill_(0, kept, float(sigma_max))  # a voxel with any point saturates
+            out.index_fill_(0, index, float(sigma_max))  # a voxel with any point saturates
         else:
-            out.index_add_(0, kept, torch.ones_like(kept, dtype=dtype)).clamp_(max=float(sigma_max))
-        return out.reshape(*batch_shape, V)
+            out.index_add_(0, index, torch.ones(index.shape, dtype=dtype, device=points.device))
+            out.clamp_(max=float(sigma_max))
+        return out[:-1].reshape(*batch_shape, V)
 
     def occupied_voxels(
         self,
@@ -287,6 +296,15 @@ class EgoGrid:
         self, points: torch.Tensor, *, valid: torch.Tensor | None, footprint: Box | None, sigma_max: float
     ) -> tuple[torch.Tensor, int, torch.Size, torch.dtype]:
         """Global indices ``b * V + v`` (int64) of the kept points, rows, batch shape, sigma's dtype."""
+        index, keep, rows, batch_shape, dtype = self._point_indices(points, valid=valid, footprint=footprint,
+                                                                    sigma_max=sigma_max)
+        return index.masked_select(keep), rows, batch_shape, dtype
+
+    def _point_indices(
+        self, points: torch.Tensor, *, valid: torch.Tensor | None, footprint: Box | None, sigma_max: float
+    ) -> tuple[torch.Tensor, torch.Tensor, int, torch.Size, torch.dtype]:
+        """Global index ``b * V + v`` (int64, ``[rows, P]``; 0 where dropped) of every point, the kept
+        mask ``[rows, P]``, rows, batch shape and sigma's dtype."""
         if points.ndim < 2 or points.shape[-1] != 3:
             raise ValueError(f"points must have shape [..., P, 3], got {tuple(points.shape)}")
         if valid is not None and valid.shape != points.shape[:-1]:
@@ -304,9 +322,13 @@ class EgoGrid:
         if valid is not None:
             keep = keep & valid.to(torch.bool)
         if footprint is not None:
-            (x0, x1), (y0, y1), (z0, z1) = _check_box("footprint", footprint)
-            lo = torch.tensor([x0, y0, z0], dtype=points.dtype, device=points.device)
-            hi = torch.tensor([x1, y1, z1], dtype=points.dtype, device=points.device)
+            box = _check_box("footprint", footprint)
+            key = (box, points.dtype, points.device)
+            if key not in self._boxes:
+                (x0, x1), (y0, y1), (z0, z1) = box
+                self._boxes[key] = (torch.tensor([x0, y0, z0], dtype=points.dtype, device=points.device),
+                                    torch.tensor([x1, y1, z1], dtype=points.dtype, device=points.device))
+            lo, hi = self._boxes[key]
             keep = keep & ~((points >= lo) & (points <= hi)).all(dim=-1)
         batch_shape = points.shape[:-2]
         num_points = points.shape[-2]
@@ -315,5 +337,4 @@ class EgoGrid:
         # global index b * V + v of every kept point, then one fill (or count) over all batches
         flat = torch.where(keep, flat, 0.0).long().reshape(rows, num_points)  # int64: exact for any batch
         row_offset = (torch.arange(rows, device=points.device) * V)[:, None]
-        kept = (flat + row_offset).masked_select(keep.reshape(rows, num_points))
-        return kept, rows, batch_shape, points.dtype
+        return flat + row_offset, keep.reshape(rows, num_points), rows, batch_shape, points.dtype

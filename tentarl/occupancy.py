@@ -395,9 +395,15 @@ def _check_values(values: torch.Tensor, sigma_max: float) -> None:
         )
 
 
-def _dense(sigma: torch.Tensor, voxels: VoxelClassification, sigma_max: float) -> tuple[torch.Tensor, torch.Tensor]:
-    """All-entries gather: sigma [B, V] -> (H [B, K], u [B, K])."""
-    _check_values(sigma, sigma_max)
+def _dense(sigma: torch.Tensor, voxels: VoxelClassification, sigma_max: float, *,
+           check: bool = True) -> tuple[torch.Tensor, torch.Tensor]:
+    """All-entries gather: sigma [B, V] -> (H [B, K], u [B, K]).
+
+    ``check=False`` skips the value check (a read of the device) for occupancy built by
+    :meth:`tentarl.grid.EgoGrid.voxelize`, which lies in ``[0, sigma_max]`` by construction.
+    """
+    if check:
+        _check_values(sigma, sigma_max)
     B = sigma.shape[0]
     K, T = voxels.num_trajectories, voxels.num_samples
     traj = voxels.trajectory.expand(B, -1)
@@ -693,13 +699,15 @@ class TrajectoryOccupancy(torch.nn.Module):
         method = self.method
         if method == "auto":
             method = "dense" if points.device.type == "cuda" else "sparse"
-        if method == "dense":
-            return self(self.grid.voxelize(points, valid=valid, footprint=footprint, sigma_max=self.sigma_max))
         vc = self.classification
         if vc.device != points.device:
             raise ValueError(
                 f"points are on {points.device} but the classification is on {vc.device}: move one with .to(device)"
             )
+        if method == "dense":  # fixed shapes and no value check: nothing waits for a GPU
+            sigma = self.grid.voxelize(points, valid=valid, footprint=footprint, sigma_max=self.sigma_max)
+            H, _ = _dense(sigma.reshape(-1, self.grid.num_voxels), vc, self.sigma_max, check=False)
+            return H.reshape(*points.shape[:-2], self.num_trajectories)
         index, value, rows = self.grid.occupied_voxels(points, valid=valid, footprint=footprint, sigma_max=self.sigma_max)
         H, _ = _sparse_entries(index, value, rows, vc, self.sigma_max)
         return H.reshape(*points.shape[:-2], self.num_trajectories)

@@ -330,3 +330,43 @@ def test_env_device_cuda_without_cuda_is_named_before_anything_is_built():
 
     with pytest.raises(ValueError, match=r"env_device='cuda' but CUDA is not available"):
         load_config(["backend=warp", "env_device=cuda"])
+
+
+def test_the_dense_occupancy_path_never_waits_for_the_device(monkeypatch):
+    """The points -> voxels -> H encoder on its dense path (``method="dense"``, the CUDA choice of
+    ``"auto"``) has fixed shapes and per-device constants: no data-dependent op, no tensor built
+    from Python data per call."""
+    from tentarl.occupancy import TrajectoryOccupancy
+
+    occ = TrajectoryOccupancy.from_preset("turtlebot3", method="dense")
+    gen = torch.Generator().manual_seed(0)
+    pts = torch.rand(3, 200, 3, generator=gen) * torch.tensor([4.0, 4.0, 0.5]) - torch.tensor([0.5, 2.0, 0.0])
+    valid = torch.rand(3, 200, generator=gen) > 0.2
+    box = ((-0.2, 0.2), (-0.2, 0.2), (0.0, 0.3))
+    expected = occ.encode_points(pts, valid=valid, footprint=box)  # first call builds the constants
+    with _no_host_round_trip(monkeypatch, constructions=True, waits=True):
+        got = occ.encode_points(pts, valid=valid, footprint=box)
+    assert torch.equal(got, expected)
+    sparse = TrajectoryOccupancy.from_preset("turtlebot3", method="sparse")
+    torch.testing.assert_close(sparse.encode_points(pts, valid=valid, footprint=box), expected)  # another sum order
+    with pytest.raises(HostRoundTrip, match="masked_select|unique"):  # the CPU path's sort is data-dependent
+        with _no_host_round_trip(monkeypatch, constructions=True, waits=True):
+            sparse.encode_points(pts, valid=valid, footprint=box)
+
+
+def test_tentabot_training_env_on_the_warp_backend_is_device_resident(monkeypatch):
+    """``tentabot_1dcnn_fc`` (occupancy transform, frame stack, subgoal-free target) on the warp
+    backend with the dense encoder: its transformed step reads nothing back to the host."""
+    pytest.importorskip("mujoco_warp", reason="the 'warp' extra (mujoco-warp) is not installed")
+    from tentarl.training import load_config, make_training_env
+
+    cfg = load_config(["recipe=tentabot_1dcnn_fc", "backend=warp", "env_device=cpu",
+                       "observation.occupancy_method=dense"])
+    env = make_training_env(cfg, "t0s", num_envs=2, seed=0)
+    td = env.reset()
+    td["action"] = torch.zeros(2, dtype=torch.int64)
+    env._step(td)  # constants built once
+    with _no_host_round_trip(monkeypatch, constructions=True):
+        out = env._step(td)
+    assert out["observation"].shape[0] == 2
+    env.close()
