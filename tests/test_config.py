@@ -205,7 +205,7 @@ def test_shipped_policies_carry_a_policy_spec(name):
     state = load_checkpoint(file)
     assert sorted(state) == ["config", "curriculum_history", "frames", "policy", "policy_spec"]
     spec = PolicySpec.from_plain(state["policy_spec"])
-    assert spec.recipe == name
+    assert name == spec.recipe or name.startswith(spec.recipe + "_")  # <recipe> or <recipe>_<variant>
     spec.make_policy_net().load_state_dict(state["policy"])  # the weights fit the spec's network
 
 

@@ -20,12 +20,13 @@ from tentarl.evaluation.policies import resolve_policy
 from tentarl.export import export_policy
 from tentarl.training.pretrained import list_pretrained
 
+#: the seven recipes, and the paper-maps tentabot_1dcnn_fc kept beside its world-trained successor
 SHIPPED = ["laser_1dcnn_fc", "laser_fc", "laser_image_2dcnn_fc", "laser_rings_2dcnn_fc",
-           "tentabot_1dcnn_fc", "tentabot_2dcnn_fc", "tentabot_fc"]
+           "tentabot_1dcnn_fc", "tentabot_1dcnn_fc_paper_maps", "tentabot_2dcnn_fc", "tentabot_fc"]
 HAS_ORT = importlib.util.find_spec("onnxruntime") is not None and importlib.util.find_spec("onnx") is not None
 
 
-def test_the_seven_policies_are_shipped():
+def test_the_seven_recipes_are_shipped():
     assert list_pretrained() == SHIPPED
 
 
@@ -40,7 +41,7 @@ def _drive(name, steps=4):
     """(spec, eager actor, rollout) of a shipped policy on its recipe's env."""
     source = resolve_policy(f"pretrained:{name}")
     spec = source.spec
-    assert spec.recipe == name and spec.num_actions == 105
+    assert (name == spec.recipe or name.startswith(spec.recipe + "_")) and spec.num_actions == 105
     env = source.make_env("t0s", num_envs=2, seed=0)
     try:
         actor = source.make_policy(env)
