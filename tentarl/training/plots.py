@@ -69,9 +69,9 @@ def plot_runs(run_dirs: Sequence[str], out: str, *, labels: Sequence[str] | None
         axes[1, 0].plot(minutes, _smooth(failures, smooth), color=col, label=f"{lab} failure")
         axes[1, 0].plot(minutes, _smooth(c["timeout_rate"], smooth), "--", color=col, label=f"{lab} timeout")
         axes[1, 1].plot(minutes, _smooth(c["fps"], smooth), color=col, label=lab)
-        stages = c.get("stage", [])
-        for i in range(1, len(stages)):
-            if stages[i] != stages[i - 1]:
+        maps = c.get("map", [])  # a curriculum step: the map, or the world draw's difficulty (worlds@0.30)
+        for i in range(1, len(maps)):
+            if maps[i] != maps[i - 1]:
                 for ax in axes.flat:
                     ax.axvline(minutes[i], color="grey", lw=0.6, ls=":")
                 axes[0, 0].text(minutes[i], 0.02, str(c["map"][i]), fontsize=7, rotation=90)
