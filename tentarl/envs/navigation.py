@@ -509,11 +509,7 @@ class NavigationEnv(EnvBase):
         self._place_pedestrians()
         self.physics.refresh()
         pose, vel = self.physics.robot_state()
-        dist = (pose[:, :2] - self._goal).norm(dim=-1)
-        self._prev_dist = torch.where(mask, dist, self._prev_dist)
-        self._path_length = torch.where(mask, torch.zeros_like(self._path_length), self._path_length)
-        self._steps = torch.where(mask, torch.zeros_like(self._steps), self._steps)
-        self._prev_xy = torch.where(mask[:, None], pose[:, :2], self._prev_xy)
+        self._restart_episodes(mask, pose)
         sensed = self._sense(None if idx.size == n else idx)
         td = self._observe(sensed, pose, vel, StepOutcome.none(n), None)
         false = torch.zeros(n, 1, dtype=torch.bool, device=self.device)
@@ -521,6 +517,14 @@ class NavigationEnv(EnvBase):
         td.set("terminated", false.clone())
         td.set("truncated", false.clone())
         return td
+
+    def _restart_episodes(self, mask: torch.Tensor, pose: torch.Tensor) -> None:
+        """The episode state of the worlds in ``mask`` starts again at ``pose`` (the others keep theirs)."""
+        dist = (pose[:, :2] - self._goal).norm(dim=-1)
+        self._prev_dist = torch.where(mask, dist, self._prev_dist)
+        self._path_length = torch.where(mask, torch.zeros_like(self._path_length), self._path_length)
+        self._steps = torch.where(mask, torch.zeros_like(self._steps), self._steps)
+        self._prev_xy = torch.where(mask[:, None], pose[:, :2], self._prev_xy)
 
     def _reset_resident(self, tensordict: TensorDictBase | None) -> TensorDictBase:
         """:meth:`_reset` on the device (``device_resident``): the same draws, in the same order.
@@ -556,11 +560,7 @@ class NavigationEnv(EnvBase):
         self._place_pedestrians()
         self.physics.refresh()
         pose, vel = self.physics.robot_state()
-        dist = (pose[:, :2] - self._goal).norm(dim=-1)
-        self._prev_dist = torch.where(mask, dist, self._prev_dist)
-        self._path_length = torch.where(mask, torch.zeros_like(self._path_length), self._path_length)
-        self._steps = torch.where(mask, torch.zeros_like(self._steps), self._steps)
-        self._prev_xy = torch.where(mask[:, None], pose[:, :2], self._prev_xy)
+        self._restart_episodes(mask, pose)
         idx = None if full or self.sync_free else mask.nonzero().view(-1)
         sensed = self._sense(None if idx is None or idx.numel() == n else idx)
         td = self._observe(sensed, pose, vel, StepOutcome.none(n, device=dev), None)
