@@ -85,6 +85,7 @@ def test_family_rows_split_pedestrian_and_static_failures(tmp_path):
     out = write_suite_results(suite, logs, tmp_path / "run", policy="p")
     doc = json.loads((tmp_path / "run" / "suite.json").read_text())
     assert [r["family"] for r in doc["maps"]] == ["corridor", "corridor", "office"]
+    assert [r["static_failure_rate"] for r in doc["maps"]] == [0.0, 0.5, 0.0]  # per world too (aggregate reads it)
     assert "| corridor | 2 | 4 |" in (tmp_path / "run" / "families.md").read_text()
     assert out["families"][0]["family"] == "corridor"
 
@@ -148,3 +149,13 @@ def test_tentarl_eval_runs_a_suite_and_names_bad_ones(tmp_path):
         with pytest.raises(SystemExit) as e:
             evaluate(["policy=dwa", *bad])
         assert e.value.code == 2
+
+
+def test_aggregate_derives_static_failures_of_older_suite_files(tmp_path):
+    d = tmp_path / "old"
+    d.mkdir()
+    rows = [{"map": f"crowd/{1000000 + i}", "family": "crowd", "failure_rate": f, "pedestrian_rate": p}
+            for i, (f, p) in enumerate([(0.4, 0.2), (0.2, 0.2), (0.6, 0.0)])]
+    (d / "suite.json").write_text(json.dumps({"suite": "procedural", "policy": "x", "maps": rows}))
+    row = aggregate_runs([d], metrics=["static_failure_rate"], reps=50)[0]
+    assert row["mean"] == pytest.approx((0.2 + 0.0 + 0.6) / 3)

@@ -134,6 +134,9 @@ def _read(folder: str | Path) -> dict[str, Any]:
         raise ValueError(f"{path}: not valid JSON: {e}") from None
     if not isinstance(doc, dict) or not isinstance(doc.get("maps"), list):
         raise ValueError(f"{path}: expected a suite.json with a 'maps' list")
+    for row in doc["maps"]:  # files written before the map rows carried it: failures without a pedestrian
+        if "static_failure_rate" not in row and "failure_rate" in row and "pedestrian_rate" in row:
+            row["static_failure_rate"] = row["failure_rate"] - row["pedestrian_rate"]
     return doc
 
 

@@ -298,6 +298,12 @@ def run_suite(source: Any, suite: Suite, *, episodes: int | None = None, seed: i
                          max_steps=max_steps, env_options=dict(env_options or {}), log=log)
 
 
+def _static_failure_rate(episodes: Sequence[Any]) -> float:
+    # failures that involved no pedestrian (walls, furniture)
+    k = sum(1 for e in episodes if e.outcome == "failure" and "pedestrian" not in e.causes)
+    return k / len(episodes) if episodes else math.nan
+
+
 def family_rows(suite: Suite, logs: Mapping[str, Sequence[Any]], *, policy: str = "") -> list[dict[str, Any]]:
     """One summary row per family: :func:`~tentarl.evaluation.metrics.summarize` of all its episodes,
     plus ``static_failure_rate`` (failures not involving a pedestrian) and ``worlds``.
@@ -323,7 +329,7 @@ def family_rows(suite: Suite, logs: Mapping[str, Sequence[Any]], *, policy: str 
         row = {"policy": policy, "family": fam, "worlds": len(names), **summarize(eps)}
         k = sum(1 for e in eps if e.outcome == "failure" and "pedestrian" not in e.causes)
         lo, hi = wilson_interval(k, len(eps))
-        row["static_failure_rate"] = k / len(eps) if eps else math.nan
+        row["static_failure_rate"] = _static_failure_rate(eps)
         row["static_failure_rate_lo"], row["static_failure_rate_hi"] = lo, hi
         rows.append(row)
     return rows
@@ -351,7 +357,8 @@ def write_suite_results(suite: Suite, logs: Mapping[str, Sequence[Any]], output_
     out = Path(output_dir)
     out.mkdir(parents=True, exist_ok=True)
     fam_of = {m.name: f for m, f in zip(suite.maps, suite.families)}
-    map_rows = [{"policy": policy, "map": n, "family": fam_of.get(n, ""), **summarize(eps)} for n, eps in logs.items()]
+    map_rows = [{"policy": policy, "map": n, "family": fam_of.get(n, ""), **summarize(eps),
+                 "static_failure_rate": _static_failure_rate(eps)} for n, eps in logs.items()]
     fam_rows = family_rows(suite, logs, policy=policy)
     doc = {"suite": suite.name, "policy": policy, "maps": map_rows, "families": fam_rows}
     (out / "suite.json").write_text(json.dumps(doc, indent=1, default=float))
