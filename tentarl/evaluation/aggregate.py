@@ -124,20 +124,9 @@ def aggregate_scores(scores: np.ndarray, *, reps: int = 2000, seed: int = 0) -> 
 
 
 def _read(folder: str | Path) -> dict[str, Any]:
-    path = Path(folder)
-    path = path / "suite.json" if path.is_dir() else path
-    if not path.is_file():
-        raise ValueError(f"{folder}: no suite.json (write one with tentarl-eval suite=NAME)")
-    try:
-        doc = json.loads(path.read_text())
-    except json.JSONDecodeError as e:
-        raise ValueError(f"{path}: not valid JSON: {e}") from None
-    if not isinstance(doc, dict) or not isinstance(doc.get("maps"), list):
-        raise ValueError(f"{path}: expected a suite.json with a 'maps' list")
-    for row in doc["maps"]:  # files written before the map rows carried it: failures without a pedestrian
-        if "static_failure_rate" not in row and "failure_rate" in row and "pedestrian_rate" in row:
-            row["static_failure_rate"] = row["failure_rate"] - row["pedestrian_rate"]
-    return doc
+    from tentarl.evaluation.suites import read_suite_results
+
+    return read_suite_results(folder)
 
 
 def aggregate_runs(folders: Sequence[str | Path], *, metrics: Sequence[str] = METRICS, reps: int = 2000,

@@ -41,13 +41,8 @@ KINDS = ("pedestrian", "static", "timeout")
 
 
 
-def _rate(row: dict[str, Any], kind: str) -> float:
-    # a suite.json world row: failure (pedestrian or static) and timeout rates
-    if kind == "pedestrian":
-        return float(row.get("pedestrian_rate", 0.0))
-    if kind == "static":
-        return float(row.get("failure_rate", 0.0)) - float(row.get("pedestrian_rate", 0.0))
-    return float(row.get("timeout_rate", 0.0))
+#: the suite.json world-row key of each kind
+_RATE = {"pedestrian": "pedestrian_rate", "static": "static_failure_rate", "timeout": "timeout_rate"}
 
 
 def failure_kind(log: EpisodeLog) -> str | None:
@@ -143,12 +138,13 @@ def failure_gallery(
     if bad:
         raise ValueError(f"kinds: unknown {bad}; known: {list(KINDS)}")
     run_dir, out_dir = Path(run_dir), Path(out_dir)
-    files = {name: run_dir / name for name in ("suite.json", "config.json")}
-    for f in files.values():
+    from tentarl.evaluation.suites import read_suite_results
+
+    for f in (run_dir / "suite.json", run_dir / "config.json"):
         if not f.is_file():
             raise FileNotFoundError(f"{f}: not found (give a tentarl-eval suite=... output folder)")
-    suite = json.loads(files["suite.json"].read_text())
-    config = json.loads(files["config.json"].read_text())
+    suite = read_suite_results(run_dir)
+    config = json.loads((run_dir / "config.json").read_text())
     cfg = config.get("config", config)
     source = resolve_policy(policy or cfg["policy"])
     if cfg.get("subgoal") is not None and source.kind == "planner":
@@ -159,7 +155,7 @@ def failure_gallery(
     for family in families or sorted({row["family"] for row in suite["maps"]}):
         for kind in kinds:
             hit = next(((k, row) for k, row in enumerate(suite["maps"])
-                        if row["family"] == family and _rate(row, kind) > 1e-9), None)
+                        if row["family"] == family and row.get(_RATE[kind], 0.0) > 1e-9), None)
             if hit is None:
                 continue
             k, row = hit

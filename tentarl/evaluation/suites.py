@@ -49,7 +49,7 @@ from typing import Any
 
 from tentarl.sim.maps import MapSpec, Region
 
-__all__ = ["Suite", "SuiteConfig", "WorldsConfig", "list_suites", "suite_path", "load_suite", "widen_regions", "run_suite", "family_rows",
+__all__ = ["Suite", "SuiteConfig", "WorldsConfig", "list_suites", "suite_path", "load_suite", "widen_regions", "run_suite", "family_rows", "read_suite_results",
            "write_suite_results"]
 
 
@@ -342,6 +342,31 @@ _TABLE = (("success_rate", "success"), ("pedestrian_rate", "ped. failure"), ("st
 
 def _fmt(v: Any) -> str:
     return f"{v:.3f}" if isinstance(v, float) and math.isfinite(v) else ("-" if isinstance(v, float) else str(v))
+
+
+def read_suite_results(folder: str | Path) -> dict[str, Any]:
+    """The ``suite.json`` of a ``tentarl-eval suite=...`` folder (or the file itself), checked.
+
+    World rows of files written before they carried ``static_failure_rate`` get it derived
+    (failures without a pedestrian: ``failure_rate - pedestrian_rate``).
+
+    Raises:
+        ValueError: no ``suite.json``, invalid JSON, or no ``maps`` list (the file named).
+    """
+    path = Path(folder)
+    path = path / "suite.json" if path.is_dir() else path
+    if not path.is_file():
+        raise ValueError(f"{folder}: no suite.json (write one with tentarl-eval suite=NAME)")
+    try:
+        doc = json.loads(path.read_text())
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{path}: not valid JSON: {e}") from None
+    if not isinstance(doc, dict) or not isinstance(doc.get("maps"), list):
+        raise ValueError(f"{path}: expected a suite.json with a 'maps' list")
+    for row in doc["maps"]:
+        if "static_failure_rate" not in row and "failure_rate" in row and "pedestrian_rate" in row:
+            row["static_failure_rate"] = row["failure_rate"] - row["pedestrian_rate"]
+    return doc
 
 
 def write_suite_results(suite: Suite, logs: Mapping[str, Sequence[Any]], output_dir: str | Path, *,
