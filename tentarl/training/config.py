@@ -236,8 +236,8 @@ class TrainConfig:
         threads: torch threads per process (``None``: torch's default).
         update_threads: torch threads of the PPO update in the training process (``None``: every
             core, ``os.cpu_count()``): the collector's worker processes wait while it runs, so
-            it can use the cores they step the worlds on (0.93 s -> 0.64 s per 2,048-frame
-            update of ``ppo=fast`` on 2 idle cores). On cores other programs share, use 1:
+            it can use the cores they step the worlds on (``benchmarks/bench_train.py``,
+            tentabot_fc ``ppo=fast`` on 2 idle cores: 0.42 s -> 0.28 s per 2,048-frame update). On cores other programs share, use 1:
             OpenMP threads that wait for a descheduled sibling made some updates 10x slower.
         start_method: how the collector's worker processes start (``multiprocessing``):
             ``forkserver`` (forks them from a server that imported torch, torchrl and tentarl
