@@ -370,3 +370,54 @@ def test_tentabot_training_env_on_the_warp_backend_is_device_resident(monkeypatc
         out = env._step(td)
     assert out["observation"].shape[0] == 2
     env.close()
+
+
+def test_a_collector_on_a_sync_free_env_never_reads_the_device(monkeypatch, tmp_path):
+    """The whole collector path (policy, ``step_and_maybe_reset``, the transforms' resets,
+    the collector's bookkeeping) of the trainer's collector on a sync-free warp env: no host read,
+    no data-dependent size, no tensor built from host data, while episodes end and restart."""
+    pytest.importorskip("mujoco_warp", reason="the 'warp' extra (mujoco-warp) is not installed")
+    from tentarl.envs import NavigationEnv, SyncFreeTransformedEnv
+    from tentarl.training import PPOTrainer, load_config
+
+    init = NavigationEnv.__init__
+
+    def sync_free_init(self, *args, **kwargs):  # the CUDA default, on Warp's CPU device
+        kwargs["sync_free"] = True
+        init(self, *args, **kwargs)
+
+    monkeypatch.setattr(NavigationEnv, "__init__", sync_free_init)
+    cfg = load_config(["recipe=tentabot_1dcnn_fc", "backend=warp", "env_device=cpu", "progress=false",
+                       "observation.occupancy_method=dense", "env.max_steps=4", "ppo.num_envs=3",
+                       "ppo.frames_per_batch=24", "ppo.minibatch_size=12"])
+    collector = PPOTrainer(cfg, output_dir=tmp_path).make_collector("t2d")
+    env = collector.env
+    assert isinstance(env, SyncFreeTransformedEnv) and env.sync_free
+    batches = iter(collector)
+    next(batches)  # the first batch: the full reset, the policy's lazy modules, the encoder's constants
+    with _no_host_round_trip(monkeypatch, constructions=True, waits=True):
+        batch = next(batches)
+    collector.shutdown()
+    done = batch["next", "done"].squeeze(-1)  # [N, T]; max_steps=4: every world ends every 4 steps
+    assert done.sum(-1).tolist() == [2, 2, 2]
+    steps = batch["metrics", "step_count"].squeeze(-1)
+    after = done[:, :-1]  # the step after an end starts a new episode, the others go on
+    assert steps[:, 1:][after].eq(0).all() and batch["is_init"].squeeze(-1)[:, 1:][after].all()
+    assert steps[:, 1:][~after].gt(0).all() and not batch["is_init"].squeeze(-1)[:, 1:][~after].any()
+    assert batch["next", "episode_reward"].isfinite().all()
+
+
+def test_sync_free_transformed_env_is_torchrls_own_on_the_c_backend():
+    from torchrl.envs import InitTracker, TransformedEnv
+
+    from tentarl.envs import NavigationEnv, SyncFreeTransformedEnv
+
+    from tentarl.envs.config import load_env_config
+
+    config = load_env_config("default").replace(max_steps=3, use_depth_camera=False)
+    ours = SyncFreeTransformedEnv(NavigationEnv([load_map("t0s")] * 2, seed=3, config=config), InitTracker())
+    theirs = TransformedEnv(NavigationEnv([load_map("t0s")] * 2, seed=3, config=config), InitTracker())
+    assert not ours.sync_free
+    a, b = (torch.manual_seed(0) and e.rollout(7, break_when_any_done=False) for e in (ours, theirs))
+    assert torch.equal(a["next", "robot_pose"], b["next", "robot_pose"])
+    assert torch.equal(a["is_init"], b["is_init"]) and a["next", "done"].any()

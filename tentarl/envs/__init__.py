@@ -27,9 +27,10 @@ import torch
 
 from tentarl.envs.config import EnvConfig, load_env_config
 from tentarl.envs.navigation import NavigationEnv
+from tentarl.envs.sync_free import SyncFreeTransformedEnv
 from tentarl.sim.maps import MapSpec
 
-__all__ = ["NavigationEnv", "EnvConfig", "load_env_config", "make_env"]
+__all__ = ["NavigationEnv", "EnvConfig", "SyncFreeTransformedEnv", "load_env_config", "make_env"]
 
 
 def _resolve_maps(map: Any, num_envs: int | None) -> list[MapSpec]:
@@ -82,8 +83,9 @@ def make_env(
 ):
     """Builds a :class:`NavigationEnv`, or with ``recipe`` the recipe's policy environment.
 
-    With ``recipe`` the result is ``TransformedEnv(NavigationEnv, Compose(InitTracker(),
-    *observation transforms, RewardSum()))``: it writes the policy inputs (``"observation"``,
+    With ``recipe`` the result is ``SyncFreeTransformedEnv(NavigationEnv, Compose(InitTracker(),
+    *observation transforms, RewardSum()))`` (a ``TransformedEnv`` whose step-and-reset reads
+    nothing back from a ``sync_free`` env, :mod:`tentarl.envs.sync_free`): it writes the policy inputs (``"observation"``,
     ``"target"``, ``"previous_action"``), ``"is_init"`` and ``"episode_reward"``. The sensors
     follow the observation: the depth camera is cast only when the observation reads it
     (the Tentabot occupancy values with ``"depth"`` in ``observation.sensors``), in training
@@ -142,12 +144,12 @@ def make_env(
     env.set_seed(seed)
     if recipe is None:
         return env
-    from torchrl.envs import Compose, InitTracker, RewardSum, TransformedEnv
+    from torchrl.envs import Compose, InitTracker, RewardSum
 
     from tentarl.transforms import build_observation_transforms
 
     observation = build_observation_transforms(recipe.observation, env, robot=recipe.robot)
-    return TransformedEnv(env, Compose(InitTracker(), *observation,
+    return SyncFreeTransformedEnv(env, Compose(InitTracker(), *observation,
                                        RewardSum(in_keys=["reward"], out_keys=["episode_reward"])))
 
 

@@ -238,7 +238,8 @@ class PPOTrainer:
             collector.set_seed(seed)
             return collector
         env = make_training_env(cfg, worlds(0, ppo.num_envs), num_envs=ppo.num_envs, seed=seed)
-        return Collector(env, self.actor, **common)
+        # no trajectory ids: nothing reads them, and tracking them reads done.any() every step
+        return Collector(env, self.actor, track_traj_ids=False, **common)
 
     # -- update --------------------------------------------------------------------------
     def update(self, batch: TensorDictBase) -> dict[str, float]:

@@ -142,10 +142,9 @@ class SkipFrameStack(Transform):
             or self.history.shape[:nb] != batch
             or self.history.shape[nb + 1 :] != frame.shape[nb:]
             or self.history.device != frame.device
-            or mask.all()
         ):
             self.history = fresh.clone()
-        else:
+        else:  # one masked write, whatever the mask holds (reading mask.all() would wait for the device)
             m = mask.reshape(*batch, *([1] * (self.history.ndim - nb)))
             self.history = torch.where(m, fresh, self.history)
         tensordict_reset.set(self.out_keys[0], self._output(nb))
