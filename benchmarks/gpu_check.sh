@@ -37,8 +37,8 @@ echo "== 1. warp backend loop (no TorchRL)"
 timeout 300 python3 benchmarks/bench_env.py --backend warp --device cuda --physics-only --map t2d \
   --sizes 1024 4096 16384 --steps 50 | tee "$OUT/bench_physics.txt"
 if python3 -c "import torchrl, tensordict, pytorch_kinematics, hydra" 2>/dev/null; then
-  echo "== 2. CUDA parity test"
-  timeout 150 python3 -m pytest -q -p no:cacheprovider -m cuda tests/test_warp_backend.py | tee "$OUT/cuda_tests.txt"
+  echo "== 2. CUDA tests: parity, no sync in a step, a reset or a collector batch"
+  timeout 200 python3 -m pytest -q -p no:cacheprovider -m cuda tests/test_warp_backend.py tests/test_device_resident.py | tee "$OUT/cuda_tests.txt"
   echo "== 3. env on backend=warp device=cuda"
   timeout 120 python3 benchmarks/bench_env.py --backend warp --device cuda --sizes 1024 4096 --steps 30 \
     | tee "$OUT/bench_env_cuda.txt"

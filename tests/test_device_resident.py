@@ -421,3 +421,29 @@ def test_sync_free_transformed_env_is_torchrls_own_on_the_c_backend():
     a, b = (torch.manual_seed(0) and e.rollout(7, break_when_any_done=False) for e in (ours, theirs))
     assert torch.equal(a["next", "robot_pose"], b["next", "robot_pose"])
     assert torch.equal(a["is_init"], b["is_init"]) and a["next", "done"].any()
+
+
+@pytest.mark.cuda
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
+def test_a_collector_batch_does_not_synchronise_on_cuda(tmp_path):
+    """The trainer's collector on the warp env on CUDA (``sync_free`` by default): one whole batch,
+    episodes ending and restarting, under ``torch.cuda.set_sync_debug_mode("error")``."""
+    pytest.importorskip("mujoco_warp", reason="the 'warp' extra (mujoco-warp) is not installed")
+    from tentarl.training import PPOTrainer, load_config
+
+    cfg = load_config(["recipe=tentabot_1dcnn_fc", "backend=warp", "env_device=cuda", "device=cuda",
+                       "progress=false", "env.max_steps=4", "ppo.num_envs=8", "ppo.frames_per_batch=64",
+                       "ppo.minibatch_size=32"])
+    collector = PPOTrainer(cfg, output_dir=tmp_path).make_collector("t2d")
+    assert collector.env.sync_free
+    batches = iter(collector)
+    next(batches)  # warm-up: CUDA graph capture, lazy modules, the encoder's constants
+    torch.cuda.synchronize()
+    torch.cuda.set_sync_debug_mode("error")
+    try:
+        batch = next(batches)
+    finally:
+        torch.cuda.set_sync_debug_mode("default")
+    torch.cuda.synchronize()
+    collector.shutdown()
+    assert batch["next", "done"].any() and batch["next", "reward"].device.type == "cuda"
