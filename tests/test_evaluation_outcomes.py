@@ -69,14 +69,13 @@ MAPS = {
 
 
 @pytest.fixture(scope="module")
-def evaluation(tmp_path_factory):
+def scripted_checkpoint(tmp_path_factory):
+    """The always-straight-ahead policy as a tentarl-train checkpoint."""
     folder = tmp_path_factory.mktemp("scripted")
-    paths = {}
-    for name, data in MAPS.items():
-        paths[name] = folder / f"{name}.yaml"
-        paths[name].write_text(yaml.safe_dump(data, sort_keys=False))
+    go = folder / "go.yaml"
+    go.write_text(yaml.safe_dump(MAPS["go"], sort_keys=False))
     cfg = recipe_config("laser_fc")
-    env = make_env(map=str(paths["go"]), num_envs=1, seed=0, recipe=cfg)
+    env = make_env(map=str(go), num_envs=1, seed=0, recipe=cfg)
     spec = PolicySpec.from_env(env, cfg)
     actions = env.base_env.primitives.actions
     env.close()
@@ -89,12 +88,26 @@ def evaluation(tmp_path_factory):
         head.bias.fill_(-10.0)
         head.bias[fast] = 10.0
     torch.save({"policy": net.state_dict(), "policy_spec": spec.to_plain()}, folder / "checkpoint.pt")
+    return folder / "checkpoint.pt"
+
+
+def _evaluate(checkpoint, maps, folder, *, max_steps):
+    """tentarl-eval of ``checkpoint`` on the map dicts ``maps``: {name: (row, episodes)}."""
+    paths = {}
+    for name, data in maps.items():
+        paths[name] = folder / f"{name}.yaml"
+        paths[name].write_text(yaml.safe_dump(data, sort_keys=False))
     out = folder / "eval"
-    result = evaluate([f"policy={folder / 'checkpoint.pt'}", f"maps=[{','.join(str(p) for p in paths.values())}]",
-                       "episodes=2", "max_steps=20", f"output_dir={out}", "plots=false"])
+    result = evaluate([f"policy={checkpoint}", f"maps=[{','.join(str(p) for p in paths.values())}]",
+                       "episodes=2", f"max_steps={max_steps}", f"output_dir={out}", "plots=false"])
     rows = {r["map"]: r for r in result["rows"]}
     episodes = json.loads((out / "episodes.json").read_text())
     return {name: (rows[str(p)], episodes[str(p)]) for name, p in paths.items()}
+
+
+@pytest.fixture(scope="module")
+def evaluation(scripted_checkpoint, tmp_path_factory):
+    return _evaluate(scripted_checkpoint, MAPS, tmp_path_factory.mktemp("maps"), max_steps=20)
 
 
 def _check_straight(logs, x_end, steps):
@@ -142,3 +155,27 @@ def test_the_scripted_policy_times_out(evaluation):
     assert all(math.hypot(10.0 - e["positions"][-1][0], e["positions"][-1][1]) > TOL for e in logs)
     assert (row["success_rate"], row["failure_rate"], row["timeout_rate"]) == (0.0, 0.0, 1.0)
     assert row["spl"] == 0.0
+
+
+def _with_walker(name, start_x, waypoint_x, speed):
+    data = _corridor(name, 10.0)
+    data["pedestrians"] = [{"name": "walker", "start": [start_x, 0.0], "waypoints": [[waypoint_x, 0.0]],
+                            "waypoint_radius": 0.3, "speed_mean": speed, "speed_std": 0.0}]
+    return data
+
+
+def test_who_closed_in_at_a_pedestrian_failure(scripted_checkpoint, tmp_path):
+    """The scripted policy drives straight ahead at 0.5 m/s. ``head_on``: a walker comes the
+    other way, both close in, so the robot is not walked into. ``from_behind``: a faster walker
+    catches up from behind; the robot moves away from them (closing speed -0.5) and the walker
+    closes in: walked into."""
+    maps = {"head_on": _with_walker("head_on", 4.0, -0.9, 0.8),
+            "from_behind": _with_walker("from_behind", -0.8, 10.5, 1.6)}
+    result = _evaluate(scripted_checkpoint, maps, tmp_path, max_steps=40)
+    for name, robot_closing, walker_min, walked_into in (("head_on", V, 0.3, 0.0), ("from_behind", -V, 1.0, 1.0)):
+        row, episodes = result[name]
+        for e in episodes:
+            assert e["outcome"] == "failure" and "pedestrian" in e["causes"]
+            robot, walker = e["pedestrian_closing"]
+            assert robot == pytest.approx(robot_closing, abs=1e-3) and walker > walker_min
+        assert (row["pedestrian_rate"], row["walked_into_rate"]) == (1.0, walked_into)

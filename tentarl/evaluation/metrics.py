@@ -41,6 +41,7 @@ __all__ = [
     "OUTCOMES",
     "FAILURE_CAUSES",
     "PERSONAL_SPACE",
+    "ROBOT_CLOSING_MAX",
     "EpisodeLog",
     "wilson_interval",
     "rate",
@@ -54,6 +55,9 @@ OUTCOMES = ("success", "failure", "timeout")
 FAILURE_CAUSES = ("contact", "too_close", "pedestrian")
 #: Hall's personal space band around a person (m): intimate below 0.45, personal up to 1.2
 PERSONAL_SPACE = (0.45, 1.2)
+#: a pedestrian failure is a walker walking into the robot when the robot's commanded speed
+#: toward that walker was at most this (m/s) and the walker's toward the robot was larger
+ROBOT_CLOSING_MAX = 0.1
 _Z95 = 1.959963984540054  # two-sided 95% normal quantile
 
 
@@ -78,6 +82,10 @@ class EpisodeLog:
         pedestrian_tracks: ``(x, y)`` of every pedestrian at reset and after every step
             (``((x, y), ...)`` per step; NaN for an inactive one), recorded only when asked
             (:func:`tentarl.evaluation.run_episodes` ``record_pedestrians=True``: failure pictures).
+        pedestrian_closing: for a failure involving a pedestrian, ``(robot, pedestrian)``: how fast
+            each was closing in on the other when the action that ended the episode began (m/s
+            along the line between them, the nearest pedestrian; robot: its commanded forward
+            speed, pedestrian: its velocity); ``None`` otherwise. See :attr:`walked_into`.
 
     Examples:
         >>> from tentarl.evaluation.metrics import EpisodeLog
@@ -101,6 +109,7 @@ class EpisodeLog:
     goal: tuple[float, float] | None = None
     causes: tuple[str, ...] = ()
     pedestrian_tracks: tuple[tuple[tuple[float, float], ...], ...] = field(default=(), repr=False)
+    pedestrian_closing: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         if self.outcome not in OUTCOMES:
@@ -122,6 +131,14 @@ class EpisodeLog:
         object.__setattr__(self, "pedestrian_distance", tuple(float(d) for d in self.pedestrian_distance))
         if any(math.isnan(d) or d < 0 for d in self.pedestrian_distance):
             raise ValueError("pedestrian_distance must hold numbers >= 0 (inf for no pedestrian)")
+        if self.pedestrian_closing is not None:
+            closing = tuple(float(v) for v in self.pedestrian_closing)
+            if len(closing) != 2 or not all(math.isfinite(v) for v in closing):
+                raise ValueError(f"pedestrian_closing must be two finite speeds (robot, pedestrian), "
+                                 f"got {self.pedestrian_closing!r}")
+            if "pedestrian" not in self.causes:
+                raise ValueError("pedestrian_closing given for an episode whose failure involved no pedestrian")
+            object.__setattr__(self, "pedestrian_closing", closing)
 
     @property
     def time(self) -> float:
@@ -132,6 +149,25 @@ class EpisodeLog:
     def success(self) -> bool:
         """Whether the goal was reached."""
         return self.outcome == "success"
+
+    @property
+    def walked_into(self) -> bool:
+        """A pedestrian failure in which the walker closed in and the robot did not: its commanded
+        speed toward the walker was at most :data:`ROBOT_CLOSING_MAX` and below the walker's.
+
+        Examples:
+            >>> from tentarl.evaluation.metrics import EpisodeLog
+            >>> hit = dict(outcome="failure", causes=("pedestrian",), steps=9, dt=0.15, path_length=1.0,
+            ...            shortest_path=4.0)
+            >>> EpisodeLog(**hit, pedestrian_closing=(0.02, 0.8)).walked_into
+            True
+            >>> EpisodeLog(**hit, pedestrian_closing=(0.45, 0.8)).walked_into
+            False
+        """
+        if self.pedestrian_closing is None:
+            return False
+        robot, walker = self.pedestrian_closing
+        return robot <= ROBOT_CLOSING_MAX and walker > robot
 
     @property
     def closest_pedestrian(self) -> float:
@@ -148,6 +184,7 @@ class EpisodeLog:
             "goal": list(self.goal) if self.goal is not None else None,
             "positions": [list(p) for p in self.positions],
             "pedestrian_distance": [_finite_or_none(d) for d in self.pedestrian_distance],
+            "pedestrian_closing": list(self.pedestrian_closing) if self.pedestrian_closing is not None else None,
         }
 
 
@@ -247,7 +284,8 @@ def summarize(logs: Sequence[EpisodeLog], *, personal_space: tuple[float, float]
     Returns a dict with ``episodes``; ``success_rate`` / ``failure_rate`` / ``timeout_rate``
     (summing to 1) and the failure causes' ``contact_rate`` / ``too_close_rate`` /
     ``pedestrian_rate`` (fractions of all episodes), each with its ``*_lo`` / ``*_hi`` 95%
-    Wilson bounds; ``time_to_goal`` and ``path_length``
+    Wilson bounds, and ``walked_into_rate`` (the part of ``pedestrian_rate`` in which a walker
+    walked into a robot that was not closing in, :attr:`EpisodeLog.walked_into`); ``time_to_goal`` and ``path_length``
     (mean over successes, with ``*_std``; NaN without successes); ``spl``;
     ``closest_pedestrian`` (mean of the per-episode minima over episodes that had a pedestrian;
     NaN if none) and ``min_closest_pedestrian``; ``personal_space_time`` and
@@ -276,6 +314,10 @@ def summarize(logs: Sequence[EpisodeLog], *, personal_space: tuple[float, float]
         lo, hi = wilson_interval(k, len(logs))
         out[f"{cause}_rate"], out[f"{cause}_rate_lo"], out[f"{cause}_rate_hi"] = (
             k / len(logs) if logs else math.nan, lo, hi)
+    k = sum(1 for e in logs if e.walked_into)
+    lo, hi = wilson_interval(k, len(logs))
+    out["walked_into_rate"], out["walked_into_rate_lo"], out["walked_into_rate_hi"] = (
+        k / len(logs) if logs else math.nan, lo, hi)
     wins = [e for e in logs if e.success]
     out["time_to_goal"], out["time_to_goal_std"] = _mean_std([e.time for e in wins])
     out["path_length"], out["path_length_std"] = _mean_std([e.path_length for e in wins])

@@ -27,11 +27,59 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 from tentarl.evaluation.metrics import FAILURE_CAUSES, OUTCOMES, EpisodeLog
 from tentarl.evaluation.policies import PolicySource
 
-__all__ = ["run_episodes", "evaluate_maps"]
+__all__ = ["run_episodes", "evaluate_maps", "closing_speeds"]
+
+
+_UNSET = object()
 
 
 def _base(env: Any) -> Any:
     return getattr(env, "base_env", env)
+
+
+def closing_speeds(state: Any, actions: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor] | None:
+    """How fast the robot and its nearest pedestrian close in on each other at the start of an action.
+
+    Args:
+        state: the env's tensordict at the start of the action (root ``"robot_pose"``,
+            ``"pedestrians"``, ``"pedestrians_active"`` and the chosen ``"action"``).
+        actions: the env's action table ``[A, 2]`` (``env.primitives.actions``: ``(v, w)`` rows).
+
+    Returns:
+        ``(robot, pedestrian)``, each ``[N]`` (m/s along the line between them): the robot's
+        commanded forward speed projected on the direction to the pedestrian, and the
+        pedestrian's velocity projected on the direction to the robot; ``None`` when the state
+        has no pedestrian entries or no world has an active pedestrian (then there is nobody to close in on).
+
+    Examples:
+        >>> import torch
+        >>> from tensordict import TensorDict
+        >>> from tentarl.evaluation.runner import closing_speeds
+        >>> state = TensorDict({"robot_pose": torch.tensor([[0.0, 0.0, 0.0]]), "action": torch.tensor([1]),
+        ...                     "pedestrians": torch.tensor([[[2.0, 0.0, -0.8, 0.0]]]),
+        ...                     "pedestrians_active": torch.tensor([[True]])}, batch_size=[1])
+        >>> robot, walker = closing_speeds(state, torch.tensor([[0.0, 0.0], [0.3, 0.0]]))
+        >>> robot.tolist(), walker.tolist()   # head-on: the robot at 0.3 m/s, the walker at 0.8
+        ([0.30000001192092896], [0.800000011920929])
+    """
+    keys = state.keys()
+    if "pedestrians" not in keys or "pedestrians_active" not in keys:
+        return None
+    peds = state.get("pedestrians").cpu()
+    active = state.get("pedestrians_active").cpu()
+    if not bool(active.any()):
+        return None
+    pose = state.get("robot_pose").cpu().to(peds.dtype)
+    rows = torch.arange(pose.shape[0])
+    rel = peds[..., :2] - pose[:, None, :2]  # robot -> each pedestrian
+    nearest = rel.norm(dim=-1).masked_fill(~active, math.inf).argmin(-1)
+    towards = rel[rows, nearest]
+    towards = towards / towards.norm(dim=-1, keepdim=True).clamp_min(1e-9)
+    speed = actions.to(peds.dtype).cpu()[state.get("action").reshape(-1).cpu(), 0]
+    heading = torch.stack((pose[:, 2].cos(), pose[:, 2].sin()), dim=-1)
+    robot = speed * (heading * towards).sum(-1)
+    walker = -(peds[rows, nearest, 2:4] * towards).sum(-1)
+    return robot, walker
 
 
 def run_episodes(
@@ -90,6 +138,7 @@ def run_episodes(
     steps = [0] * n
     outcome: list[str | None] = [None] * n
     causes: list[tuple[str, ...]] = [()] * n
+    closing: list[tuple[float, float] | None] = [None] * n
     path = [0.0] * n
     active = torch.ones(n, dtype=torch.bool)
     tracks: list[list[tuple[tuple[float, float], ...]]] = [[] for _ in range(n)]
@@ -105,7 +154,7 @@ def run_episodes(
     with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
         for t in range(limit):
             td = policy(td)
-            td = env.step(td)
+            td = env.step(td)  # the root keeps the state at the start of the action
             nxt = td.get("next")
             done = nxt.get("done").reshape(n).cpu()
             ended = {k: nxt.get(("metrics", k)).reshape(n).cpu() for k in OUTCOMES + FAILURE_CAUSES}
@@ -114,6 +163,7 @@ def run_episodes(
             length = nxt.get(("metrics", "path_length")).reshape(n).cpu()
             if record_pedestrians:
                 record(nxt, torch.nonzero(active).view(-1).tolist())
+            speeds: Any = _UNSET
             for i in torch.nonzero(active).view(-1).tolist():
                 steps[i] = t + 1
                 positions[i].append((float(p[i, 0]), float(p[i, 1])))
@@ -126,6 +176,11 @@ def run_episodes(
                     outcome[i] = next((k for k in OUTCOMES if bool(ended[k][i])), "timeout")
                     if outcome[i] == "failure":
                         causes[i] = tuple(k for k in FAILURE_CAUSES if bool(ended[k][i]))
+                        if "pedestrian" in causes[i]:
+                            if speeds is _UNSET:  # once per step, for all worlds
+                                speeds = closing_speeds(td, base.primitives.actions)
+                            if speeds is not None:
+                                closing[i] = (float(speeds[0][i]), float(speeds[1][i]))
                     active[i] = False
             if progress is not None:
                 progress(t + 1, int((~active).sum()))
@@ -154,6 +209,7 @@ def run_episodes(
             shortest_path=max(reference[i] - tolerance, 0.0), pedestrian_distance=tuple(ped_dist[i]),
             map=map_name, episode=i, positions=tuple(positions[i]),
             goal=(float(goal[i, 0]), float(goal[i, 1])), pedestrian_tracks=tuple(tracks[i]),
+            pedestrian_closing=closing[i],
         ))
     return logs
 

@@ -298,10 +298,13 @@ def run_suite(source: Any, suite: Suite, *, episodes: int | None = None, seed: i
                          max_steps=max_steps, env_options=dict(env_options or {}), log=log)
 
 
-def _static_failure_rate(episodes: Sequence[Any]) -> float:
+def _static_failures(episodes: Sequence[Any]) -> int:
     # failures that involved no pedestrian (walls, furniture)
-    k = sum(1 for e in episodes if e.outcome == "failure" and "pedestrian" not in e.causes)
-    return k / len(episodes) if episodes else math.nan
+    return sum(1 for e in episodes if e.outcome == "failure" and "pedestrian" not in e.causes)
+
+
+def _static_failure_rate(episodes: Sequence[Any]) -> float:
+    return _static_failures(episodes) / len(episodes) if episodes else math.nan
 
 
 def family_rows(suite: Suite, logs: Mapping[str, Sequence[Any]], *, policy: str = "") -> list[dict[str, Any]]:
@@ -327,15 +330,15 @@ def family_rows(suite: Suite, logs: Mapping[str, Sequence[Any]], *, policy: str 
         names = [m.name for m, f in zip(suite.maps, suite.families) if f == fam]
         eps = [e for n in names for e in logs.get(n, ())]
         row = {"policy": policy, "family": fam, "worlds": len(names), **summarize(eps)}
-        k = sum(1 for e in eps if e.outcome == "failure" and "pedestrian" not in e.causes)
-        lo, hi = wilson_interval(k, len(eps))
         row["static_failure_rate"] = _static_failure_rate(eps)
+        lo, hi = wilson_interval(_static_failures(eps), len(eps))
         row["static_failure_rate_lo"], row["static_failure_rate_hi"] = lo, hi
         rows.append(row)
     return rows
 
 
-_TABLE = (("success_rate", "success"), ("pedestrian_rate", "ped. failure"), ("static_failure_rate", "static failure"),
+_TABLE = (("success_rate", "success"), ("pedestrian_rate", "ped. failure"),
+          ("walked_into_rate", "walked into"), ("static_failure_rate", "static failure"),
           ("timeout_rate", "timeout"), ("spl", "SPL"), ("personal_space_time", "personal space s"),
           ("intimate_space_time", "intimate space s"))
 
