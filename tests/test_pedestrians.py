@@ -233,3 +233,34 @@ def test_tabulated_field_matches_the_exact_field():
         s.reset(torch.tensor([True]), generator=torch.Generator().manual_seed(1))
         _run(s, 100)
     assert (sim.positions - exact_sim.positions).norm(dim=-1).max() < 0.5
+
+
+def test_react_probability_mixes_reacting_and_non_reacting_worlds():
+    """With ``react_probability=0.5`` each world's walkers either feel the robot (exactly as with
+    ``react_to_robot`` always on) or do not (exactly as with it off), drawn at reset."""
+    from tentarl.sim.maps import load_map
+    from tentarl.sim.pedestrians import PedestrianSimulator
+
+    maps = [load_map("t2d")] * 24  # fixed routes: no random goals, so the extra draw shifts nothing
+    sims = {k: PedestrianSimulator(maps, react_to_robot=k != "off", react_probability=0.5 if k == "mixed" else 1.0)
+            for k in ("on", "off", "mixed")}
+    for sim in sims.values():
+        sim.reset(torch.ones(24, dtype=torch.bool), generator=torch.Generator().manual_seed(7))
+    robot = sims["on"].positions[:, 0, :] + torch.tensor([0.4, 0.0], dtype=torch.float64)  # beside walker 0
+    for _ in range(10):
+        for sim in sims.values():
+            sim.step(0.15, robot_xy=robot)
+    reacting = sims["mixed"].reacting.view(-1).bool()
+    assert 0 < int(reacting.sum()) < 24
+    assert not torch.equal(sims["on"].state, sims["off"].state)  # the robot's force matters here
+    torch.testing.assert_close(sims["mixed"].state[reacting], sims["on"].state[reacting], rtol=0, atol=0)
+    torch.testing.assert_close(sims["mixed"].state[~reacting], sims["off"].state[~reacting], rtol=0, atol=0)
+    with pytest.raises(ValueError, match=r"react_probability: expected a number in \[0, 1\], got 1.5"):
+        PedestrianSimulator(maps[:1], react_to_robot=True, react_probability=1.5)
+
+
+def test_env_config_names_a_bad_react_probability():
+    from tentarl.envs.config import EnvConfig
+
+    with pytest.raises(ValueError, match=r"env.pedestrians_react_probability must be a number in \[0, 1\], got -0.1"):
+        EnvConfig(pedestrians_react_probability=-0.1)

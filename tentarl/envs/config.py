@@ -45,6 +45,9 @@ class EnvConfig:
         world_margin: extra gap between the worlds of the batched model (m).
         pedestrians_avoid_walls: ``None``: each map's setting; ``False`` reproduces the authors'.
         pedestrians_react_to_robot: pedestrians feel the robot's social force (off in the paper).
+        pedestrians_react_probability: with ``pedestrians_react_to_robot``, the probability that
+            the walkers of an episode react (drawn per world at every reset; 1: every episode).
+            Training on a mix teaches a policy both kinds of walker.
 
     Examples:
         >>> from tentarl.envs.config import EnvConfig
@@ -68,6 +71,7 @@ class EnvConfig:
     world_margin: float = 1.0
     pedestrians_avoid_walls: bool | None = None
     pedestrians_react_to_robot: bool = False
+    pedestrians_react_probability: float = 1.0
 
     def __post_init__(self) -> None:
         for name in ("action_duration", "timestep", "goal_tolerance", "world_margin"):
@@ -82,6 +86,9 @@ class EnvConfig:
         for name in ("max_steps", "num_threads"):
             if getattr(self, name) < 1:
                 raise ValueError(f"env.{name} must be a positive int, got {getattr(self, name)!r}")
+        p = self.pedestrians_react_probability
+        if isinstance(p, bool) or not isinstance(p, (int, float)) or not 0.0 <= p <= 1.0:
+            raise ValueError(f"env.pedestrians_react_probability must be a number in [0, 1], got {p!r}")
         if self.timestep > self.action_duration:
             raise ValueError(f"env.timestep ({self.timestep}) must not exceed env.action_duration ({self.action_duration})")
 

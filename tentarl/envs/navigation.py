@@ -229,6 +229,7 @@ class NavigationEnv(EnvBase):
             self.maps,
             avoid_walls=self.config.pedestrians_avoid_walls,
             react_to_robot=self.config.pedestrians_react_to_robot,
+            react_probability=self.config.pedestrians_react_probability,
             device=self._sim_device,
             sync_free=self.sync_free,
         )

@@ -83,6 +83,9 @@ class PedestrianSimulator:
         avoid_walls: Repel pedestrians from walls and obstacles; ``None``: each map's
             ``pedestrians_avoid_walls``. ``False`` reproduces the authors' pedestrians.
         react_to_robot: Add the social force of the robot (needs ``robot_xy`` in :meth:`step`).
+        react_probability: With ``react_to_robot``: the probability that a world's walkers react
+            in an episode, drawn for every world at each :meth:`reset` (``1``: always; then
+            nothing is drawn and the random stream is that of earlier versions).
         dt_internal: Longest internal integration sub-step (s of simulation time).
         agent_radius: pedsim's agent radius in the obstacle force (m).
         desired_factor: Weight of the goal attraction.
@@ -133,6 +136,7 @@ class PedestrianSimulator:
         device: torch.device | str = "cpu",
         avoid_walls: bool | None = None,
         react_to_robot: bool = False,
+        react_probability: float = 1.0,
         dt_internal: float = 0.05,
         agent_radius: float = 0.35,
         desired_factor: float = 1.0,
@@ -164,6 +168,11 @@ class PedestrianSimulator:
             raise ValueError(f"sync_free: expected a bool or None, got {sync_free!r}")
         self.sync_free = self.device.type == "cuda" if sync_free is None else sync_free
         self.react_to_robot = bool(react_to_robot)
+        if isinstance(react_probability, bool) or not 0.0 <= float(react_probability) <= 1.0:
+            raise ValueError(f"react_probability: expected a number in [0, 1], got {react_probability!r}")
+        self.react_probability = float(react_probability)
+        #: [N, 1] 1.0 where this episode's walkers react to the robot (with react_probability < 1)
+        self.reacting = torch.ones(n, 1, dtype=dtype, device=self.device)
         self.dt_internal = float(dt_internal)
         self.agent_radius = float(agent_radius)
         self.desired_factor, self.social_factor = float(desired_factor), float(social_factor)
@@ -586,6 +595,9 @@ class PedestrianSimulator:
         self._wp_idx = torch.where(m, torch.zeros_like(self._wp_idx), self._wp_idx)
         self._tx, self._ty = torch.where(m, tx, self._tx), torch.where(m, ty, self._ty)
         self._robot_prev = None
+        if self.react_to_robot and self.react_probability < 1.0:
+            draw = torch.rand(n, 1, generator=generator, dtype=self.dtype, device=self.device)
+            self.reacting = torch.where(m[:, :1], (draw < self.react_probability).to(self.dtype), self.reacting)
         self._advance_waypoints()  # an agent starting inside its first disc moves on to the second
 
     def step(self, dt: float, *, robot_xy: torch.Tensor | None = None) -> None:
@@ -657,6 +669,8 @@ class PedestrianSimulator:
                 ay = ay + mag * ny
             if rx is not None:
                 _, _, _, rfx, rfy = self._social(rx - px, ry - py, vx - rvx, vy - rvy, self.robot_factor)
+                if self.react_probability < 1.0:  # the worlds whose walkers do not react this episode
+                    rfx, rfy = rfx * self.reacting, rfy * self.reacting
                 ax = ax + rfx
                 ay = ay + rfy
             vx = vx + ax * hp
