@@ -86,7 +86,7 @@ def test_output_keys_shapes_dtypes():
         "pedestrians": ((n, p, 4), torch.float32),
         "pedestrians_active": ((n, p), torch.bool),
         **{("metrics", k): ((n, 1), torch.bool) for k in ("success", "failure", "timeout", "contact", "too_close", "pedestrian")},
-        **{("reward_terms", k): ((n, 1), torch.float32) for k in ("progress", "step", "goal", "failure", "timeout")},
+        **{("reward_terms", k): ((n, 1), torch.float32) for k in ("progress", "step", "goal", "failure", "timeout", "personal_space")},
         ("metrics", "closest_obstacle"): ((n, 1), torch.float32),
         ("metrics", "closest_pedestrian"): ((n, 1), torch.float32),
         ("metrics", "path_length"): ((n, 1), torch.float32),

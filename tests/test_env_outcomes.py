@@ -140,3 +140,32 @@ def test_files_written_before_the_outcome_keys_still_load(tmp_path):
                                           "dwa,m1,2,0.5,0.5,0.1\n")
     row = read_csv(tmp_path / "results.csv")[0]
     assert (row["failure_rate"], row["failure_rate_lo"]) == (0.5, 0.1) and "collision_rate" not in row
+
+
+def test_personal_space_term_penalises_closeness_to_walkers_only_when_weighted():
+    """``personal_space``: 0 by default; with a weight, ``-w * max(0, 1 - d / D)`` of the env's own
+    closest-pedestrian distance on the steps that go on, 0 on the steps that end an episode."""
+    rollouts = {}
+    for weight in (0.0, 2.0):
+        env = make_env(map="t2d", num_envs=6, seed=2, max_steps=25, use_depth_camera=False,
+                       personal_space_weight=weight, personal_space_distance=1.5)
+        torch.manual_seed(0)
+        rollouts[weight] = env.rollout(60, break_when_any_done=False)["next"]
+        env.close()
+    off, on = rollouts[0.0], rollouts[2.0]
+    assert (off["reward_terms", "personal_space"] == 0).all()
+    d = on["metrics", "closest_pedestrian"]
+    expected = -2.0 * (1.0 - d / 1.5).clamp(min=0.0) * (~on["done"])
+    torch.testing.assert_close(on["reward_terms", "personal_space"], expected)
+    assert (on["reward_terms", "personal_space"] < 0).any()  # random driving comes within 1.5 m of a walker
+    # the rest of the reward is the same episode for episode (the term only adds)
+    torch.testing.assert_close(on["reward"] - on["reward_terms", "personal_space"], off["reward"])
+
+
+def test_personal_space_settings_are_checked():
+    from tentarl.envs.config import EnvConfig
+
+    with pytest.raises(ValueError, match=r"env.personal_space_weight must be a finite number >= 0, got -1.0"):
+        EnvConfig(personal_space_weight=-1.0)
+    with pytest.raises(ValueError, match=r"env.personal_space_distance must be a finite positive number, got 0.0"):
+        EnvConfig(personal_space_distance=0.0)

@@ -39,6 +39,10 @@ class EnvConfig:
         timeout_reward: reward of the truncating step (the authors used ``mu_fail``).
         progress_weight: ``alpha_target`` of the progress term ``d(t-1) - d(t)``.
         step_penalty: ``alpha_step_pen``, added every step divided by ``max_steps``.
+        personal_space_weight: weight of the ``personal_space`` reward term (not in the paper;
+            0: off), the largest penalty per step, with the robot's centre on a walker's.
+        personal_space_distance: centre distance to the nearest walker (m) below which the
+            ``personal_space`` term penalises, linearly in the intrusion.
         use_depth_camera: cast the depth camera (``False``: LiDAR only; depth keys stay in the
             specs and hold no valid points).
         num_threads: threads for the ray casts.
@@ -66,6 +70,8 @@ class EnvConfig:
     timeout_reward: float = -5.0
     progress_weight: float = 0.5
     step_penalty: float = -5.0
+    personal_space_weight: float = 0.0
+    personal_space_distance: float = 0.9
     use_depth_camera: bool = True
     num_threads: int = 2
     world_margin: float = 1.0
@@ -74,12 +80,14 @@ class EnvConfig:
     pedestrians_react_probability: float = 1.0
 
     def __post_init__(self) -> None:
-        for name in ("action_duration", "timestep", "goal_tolerance", "world_margin"):
+        for name in ("action_duration", "timestep", "goal_tolerance", "world_margin", "personal_space_distance"):
             val = getattr(self, name)
             if not math.isfinite(val) or val <= 0:
                 raise ValueError(f"env.{name} must be a finite positive number, got {val!r}")
         if self.failure_distance < 0:
             raise ValueError(f"env.failure_distance must be >= 0, got {self.failure_distance!r}")
+        if not (math.isfinite(self.personal_space_weight) and self.personal_space_weight >= 0):
+            raise ValueError(f"env.personal_space_weight must be a finite number >= 0, got {self.personal_space_weight!r}")
         for name in ("goal_reward", "failure_reward", "timeout_reward", "progress_weight", "step_penalty"):
             if not math.isfinite(getattr(self, name)):
                 raise ValueError(f"env.{name} must be a finite number, got {getattr(self, name)!r}")

@@ -44,7 +44,7 @@ Output keys (all float32 unless said; positions in each map's own frame unless "
   nearest pedestrian centre, inf if none); ``path_length`` [N, 1] (m travelled this episode);
   ``step_count`` [N, 1] int64.
 - ``("reward_terms", name)`` [N, 1] for ``progress``, ``step``, ``goal``, ``failure``,
-  ``timeout``; ``"reward"`` [N, 1], their sum; ``"done"``, ``"terminated"``, ``"truncated"``
+  ``timeout``, ``personal_space``; ``"reward"`` [N, 1], their sum; ``"done"``, ``"terminated"``, ``"truncated"``
   [N, 1] bool.
 
 Examples:
@@ -407,16 +407,24 @@ class NavigationEnv(EnvBase):
                 out[key] = full
         return out
 
+    def _closest_pedestrian(self, pose: torch.Tensor) -> torch.Tensor:
+        """``[N]`` robot-centre to nearest-active-pedestrian-centre distance (m; ``inf``: none)."""
+        sim = self.pedestrian_sim
+        if not sim.active.shape[1]:
+            return torch.full((self.num_envs,), math.inf, dtype=torch.float64, device=self._sim_device)
+        gap = (sim.positions - pose[:, None, :2]).norm(dim=-1)
+        return torch.where(sim.active, gap, math.inf).amin(dim=-1)
+
     def _observe(self, sensed: dict[str, torch.Tensor], pose: torch.Tensor, vel: torch.Tensor,
-                 outcome: StepOutcome, terms: dict[str, torch.Tensor] | None) -> TensorDict:
+                 outcome: StepOutcome, terms: dict[str, torch.Tensor] | None,
+                 closest_ped: torch.Tensor | None = None) -> TensorDict:
         n, dev = self.num_envs, self.device
         sim = self.pedestrian_sim
         peds = sim.state.to(torch.float64)
         active = sim.active
-        gap = (sim.positions - pose[:, None, :2]).norm(dim=-1)
         sdev = self._sim_device
-        closest_ped = (torch.where(active, gap, math.inf).amin(dim=-1) if active.shape[1]
-                       else torch.full((n,), math.inf, device=sdev))
+        if closest_ped is None:
+            closest_ped = self._closest_pedestrian(pose)
         f32 = torch.float32
         if terms is None:
             terms = {k: torch.zeros(n, dtype=torch.float64, device=sdev) for k in REWARD_TERMS}
@@ -593,9 +601,11 @@ class NavigationEnv(EnvBase):
             closest_pedestrian_range=sensed["closest_pedestrian_range"], contact=contact,
             pedestrian_contact=pedestrian_contact, steps=self._steps, config=cfg,
         )
-        terms = reward_terms(RewardInputs(previous_distance=self._prev_dist, distance=dist, outcome=outcome), cfg)
+        closest_ped = self._closest_pedestrian(pose)
+        terms = reward_terms(RewardInputs(previous_distance=self._prev_dist, distance=dist, outcome=outcome,
+                                          closest_pedestrian=closest_ped), cfg)
         self._prev_dist = dist
-        td = self._observe(sensed, pose, vel, outcome, terms)
+        td = self._observe(sensed, pose, vel, outcome, terms, closest_ped)
         dev = self.device
         td.set("reward", total_reward(terms).to(torch.float32)[:, None].to(dev))
         td.set("terminated", outcome.terminated[:, None].to(dev))

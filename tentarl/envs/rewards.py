@@ -9,7 +9,11 @@ every term under ``("reward_terms", name)`` (float ``[N, 1]``) and ``"reward"`` 
 * ``step``: ``step_penalty / max_steps`` while the episode goes on;
 * ``goal``: ``goal_reward`` at a success;
 * ``failure``: ``failure_reward`` at a failure (contact or too close);
-* ``timeout``: ``timeout_reward`` at a timeout.
+* ``timeout``: ``timeout_reward`` at a timeout;
+* ``personal_space``: ``-personal_space_weight * max(0, 1 - d_p / personal_space_distance)``
+  while the episode goes on, ``d_p`` the robot-centre to nearest-pedestrian-centre distance: a
+  penalty for intruding on a walker's space (not in the paper: ``personal_space_weight`` is 0
+  by default, and the term is then 0).
 
 So an ending step earns exactly its outcome's reward, as in the paper.
 
@@ -23,7 +27,7 @@ Examples:
     >>> terms = reward_terms(RewardInputs(previous_distance=torch.tensor([2.0, 0.3]),
     ...                                   distance=torch.tensor([1.8, 0.2]), outcome=done), EnvConfig())
     >>> {k: [round(x, 4) for x in v.tolist()] for k, v in terms.items()}
-    {'progress': [0.1, 0.0], 'step': [-0.0025, 0.0], 'goal': [0.0, 8.0], 'failure': [0.0, 0.0], 'timeout': [0.0, 0.0]}
+    {'progress': [0.1, 0.0], 'step': [-0.0025, 0.0], 'goal': [0.0, 8.0], 'failure': [0.0, 0.0], 'timeout': [0.0, 0.0], 'personal_space': [0.0, 0.0]}
 """
 
 from __future__ import annotations
@@ -43,6 +47,7 @@ __all__ = [
     "goal_term",
     "failure_term",
     "timeout_term",
+    "personal_space_term",
     "REWARD_TERMS",
     "reward_terms",
     "total_reward",
@@ -57,11 +62,14 @@ class RewardInputs:
         previous_distance: robot-goal distance before the step (m).
         distance: robot-goal distance after the step (m).
         outcome: the step's :class:`tentarl.envs.terminations.StepOutcome`.
+        closest_pedestrian: robot-centre to nearest-pedestrian-centre distance after the step
+            (m; ``inf``: none); ``None`` for no pedestrians.
     """
 
     previous_distance: torch.Tensor
     distance: torch.Tensor
     outcome: StepOutcome
+    closest_pedestrian: torch.Tensor | None = None
 
 
 def _ongoing(inputs: RewardInputs) -> torch.Tensor:
@@ -99,6 +107,28 @@ def timeout_term(inputs: RewardInputs, config: EnvConfig) -> torch.Tensor:
     return _constant(inputs.outcome.timeout, config.timeout_reward, inputs.distance)
 
 
+def personal_space_term(inputs: RewardInputs, config: EnvConfig) -> torch.Tensor:
+    """``-personal_space_weight * max(0, 1 - d_p / personal_space_distance)`` while the episode
+    goes on, else 0 (and 0 without pedestrians or with the default weight 0).
+
+    Examples:
+        >>> import torch
+        >>> from tentarl.envs.config import EnvConfig
+        >>> from tentarl.envs.rewards import RewardInputs, personal_space_term
+        >>> from tentarl.envs.terminations import StepOutcome
+        >>> one = torch.ones(3, dtype=torch.float64)
+        >>> inputs = RewardInputs(previous_distance=one, distance=one, outcome=StepOutcome.none(3),
+        ...                       closest_pedestrian=torch.tensor([0.45, 0.9, float("inf")], dtype=torch.float64))
+        >>> personal_space_term(inputs, EnvConfig(personal_space_weight=0.2, personal_space_distance=0.9)).tolist()
+        [-0.1, -0.0, -0.0]
+    """
+    zero = torch.zeros_like(inputs.distance)
+    if config.personal_space_weight == 0 or inputs.closest_pedestrian is None:
+        return zero
+    intrusion = (1.0 - inputs.closest_pedestrian.to(zero.dtype) / config.personal_space_distance).clamp(min=0.0)
+    return torch.where(_ongoing(inputs), -config.personal_space_weight * intrusion, zero)
+
+
 #: name -> term, in the order of the sum
 REWARD_TERMS: dict[str, Callable[[RewardInputs, EnvConfig], torch.Tensor]] = {
     "progress": progress_term,
@@ -106,6 +136,7 @@ REWARD_TERMS: dict[str, Callable[[RewardInputs, EnvConfig], torch.Tensor]] = {
     "goal": goal_term,
     "failure": failure_term,
     "timeout": timeout_term,
+    "personal_space": personal_space_term,
 }
 
 
