@@ -114,8 +114,9 @@ class EvalConfig:
 
         if self.subgoal is not None:
             if self.policy not in PLANNERS:
-                raise ValueError(f"subgoal={self.subgoal!r} is for planners; the learned policy {self.policy!r} "
-                                 "takes its guidance from its recipe (observation.subgoal)")
+                raise ValueError(f"subgoal={self.subgoal!r} is for planners ({sorted(PLANNERS)}), and policy="
+                                 f"{self.policy!r} is not one: a learned policy takes its guidance from its "
+                                 "recipe (observation.subgoal)")
             if not self.subgoal > 0:
                 raise ValueError(f"subgoal must be a positive distance (m) or null, got {self.subgoal!r}")
         if self.policy in PLANNERS and self.planner is not None:
