@@ -107,20 +107,31 @@ def stratified_bootstrap_ci(scores: np.ndarray, statistic: Callable[[np.ndarray]
     return float(lo), float(hi)
 
 
-def aggregate_scores(scores: np.ndarray, *, reps: int = 2000, seed: int = 0) -> dict[str, float]:
-    """IQM, mean and the stratified bootstrap 95% interval of the IQM of ``scores`` [runs, tasks].
+def aggregate_scores(scores: np.ndarray, *, reps: int = 2000, seed: int = 0) -> dict[str, Any]:
+    """IQM, mean and the bootstrap 95% interval of the IQM of ``scores`` [runs, tasks].
+
+    With several runs the interval is the stratified bootstrap over runs (``"interval":
+    "runs"``). With one run there is no spread over runs to resample, and that interval would
+    have zero width: the tasks are resampled instead (``"interval": "tasks"``, a plain
+    bootstrap over the worlds of the family).
 
     Examples:
         >>> import numpy as np
         >>> from tentarl.evaluation.aggregate import aggregate_scores
         >>> out = aggregate_scores(np.ones((3, 4)))
-        >>> out["iqm"], out["iqm_lo"], out["iqm_hi"], out["runs"], out["tasks"]
-        (1.0, 1.0, 1.0, 3, 4)
+        >>> out["iqm"], out["iqm_lo"], out["iqm_hi"], out["runs"], out["tasks"], out["interval"]
+        (1.0, 1.0, 1.0, 3, 4, 'runs')
+        >>> one = aggregate_scores(np.array([[0.0, 1.0, 1.0, 0.6, 0.8, 1.0]]))
+        >>> one["interval"], bool(one["iqm_lo"] < one["iqm"] < one["iqm_hi"])
+        ('tasks', True)
     """
     x = np.asarray(scores, dtype=float)
-    lo, hi = stratified_bootstrap_ci(x, iqm, reps=reps, seed=seed)
+    if x.ndim == 1:  # as in stratified_bootstrap_ci: one task
+        x = x[:, None]
+    by_tasks = x.shape[0] == 1 and x.shape[1] > 1
+    lo, hi = stratified_bootstrap_ci(x.T if by_tasks else x, iqm, reps=reps, seed=seed)
     return {"iqm": iqm(x), "iqm_lo": lo, "iqm_hi": hi, "mean": float(x.mean()), "runs": int(x.shape[0]),
-            "tasks": int(x.shape[1]) if x.ndim == 2 else 1}
+            "tasks": int(x.shape[1]), "interval": "tasks" if by_tasks else "runs"}
 
 
 def _read(folder: str | Path) -> dict[str, Any]:

@@ -1,0 +1,171 @@
+"""Several policies side by side on one suite: per-family IQM and 95% intervals, one column each.
+
+Each policy is given as ``NAME=FOLDER[,FOLDER...]``: its ``tentarl-eval suite=...`` folders, one
+per training seed (a planner has one). Every policy's column is
+:func:`tentarl.evaluation.aggregate.aggregate_runs` over its folders (IQM over seeds x worlds,
+stratified bootstrap 95% interval; with one folder the interval reflects the worlds only), so
+the table compares policies on the same worlds with the same statistics (a policy with one
+folder gets an interval over the family's worlds instead, as ``aggregate_scores`` says; the
+column header gives the number of runs). The last row is the mean of the family IQMs. Command line::
+
+    python -m tentarl.evaluation.compare \\
+        tentabot_1dcnn_fc=eval/t1-seed0,eval/t1-seed1,eval/t1-seed2 dwa=eval/dwa \\
+        --metric success_rate --out eval/compare --plot
+
+writes ``compare.md``, ``compare.json`` and with ``--plot`` ``compare.png`` (grouped bars with
+the intervals).
+
+Examples:
+    >>> import json, tempfile, pathlib
+    >>> from tentarl.evaluation.compare import compare_policies, markdown
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     runs = {}
+    ...     for name, s in (("a", 0.9), ("b", 0.5)):
+    ...         p = pathlib.Path(d) / name; p.mkdir()
+    ...         rows = [{"map": f"corridor/{1000000 + i}", "family": "corridor", "success_rate": s} for i in range(4)]
+    ...         _ = (p / "suite.json").write_text(json.dumps({"suite": "procedural", "policy": name, "maps": rows}))
+    ...         runs[name] = [p]
+    ...     table = compare_policies(runs, metric="success_rate")
+    >>> print(markdown(table).splitlines()[2])
+    | corridor | 0.90 [0.90, 0.90] | 0.50 [0.50, 0.50] |
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from tentarl.evaluation.aggregate import aggregate_runs
+
+__all__ = ["compare_policies", "markdown", "plot", "parse_policy_args", "main"]
+
+
+def compare_policies(runs: Mapping[str, Sequence[str | Path]], *, metric: str = "success_rate", reps: int = 2000,
+                     seed: int = 0) -> dict[str, Any]:
+    """Per-family IQM and interval of ``metric`` for each policy of ``runs`` (name -> its folders).
+
+    Returns:
+        ``{"metric", "families": [...], "policies": [...], "cells": {policy: {family: row}},
+        "runs": {policy: number of folders}}``; a row has ``iqm``, ``iqm_lo``, ``iqm_hi`` and ``mean``.
+
+    Raises:
+        ValueError: no policies, policies on different suites or worlds, or what
+            :func:`~tentarl.evaluation.aggregate.aggregate_runs` refuses (naming the folder).
+    """
+    if not runs:
+        raise ValueError("compare: give at least one policy as NAME=FOLDER[,FOLDER...]")
+    cells: dict[str, dict[str, dict[str, Any]]] = {}
+    families: list[str] = []
+    worlds: dict[str, list[tuple[str, int]]] = {}
+    for name, folders in runs.items():
+        rows = aggregate_runs(list(folders), metrics=[metric], reps=reps, seed=seed)
+        cells[name] = {r["family"]: r for r in rows}
+        worlds[name] = [(r["family"], r["tasks"]) for r in rows]
+        for r in rows:
+            if r["family"] not in families:
+                families.append(r["family"])
+    first = next(iter(worlds))
+    for name, w in worlds.items():
+        if w != worlds[first]:
+            raise ValueError(f"compare: {name!r} was evaluated on other families or worlds than {first!r}: {w} vs {worlds[first]}")
+    return {"metric": metric, "families": families, "policies": list(runs), "cells": cells,
+            "runs": {name: len(folders) for name, folders in runs.items()}}
+
+
+def markdown(table: Mapping[str, Any]) -> str:
+    """The comparison as a markdown table: a row per family (IQM [95% CI]) and the mean of the IQMs."""
+    policies = table["policies"]
+    head = "| family | " + " | ".join(f"{p} ({table['runs'][p]} run{'s' if table['runs'][p] > 1 else ''})"
+                                     for p in policies) + " |"
+    lines = [head, "|---" * (1 + len(policies)) + "|"]
+    for fam in table["families"]:
+        cells = [table["cells"][p][fam] for p in policies]
+        lines.append(f"| {fam} | " + " | ".join(f"{c['iqm']:.2f} [{c['iqm_lo']:.2f}, {c['iqm_hi']:.2f}]" for c in cells) + " |")
+    means = [sum(table["cells"][p][f]["iqm"] for f in table["families"]) / len(table["families"]) for p in policies]
+    lines.append("| mean of IQMs | " + " | ".join(f"{m:.2f}" for m in means) + " |")
+    return "\n".join(lines)
+
+
+def plot(table: Mapping[str, Any], path: str | Path) -> Path:
+    """Grouped bars (one group per family, one bar per policy) with the 95% intervals; returns ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    fams, policies = table["families"], table["policies"]
+    x = np.arange(len(fams))
+    width = 0.8 / len(policies)
+    fig, ax = plt.subplots(figsize=(max(6.0, 1.2 * len(fams) * max(1, len(policies)) / 2), 3.6))
+    for k, p in enumerate(policies):
+        c = [table["cells"][p][f] for f in fams]
+        iqm = np.array([r["iqm"] for r in c])
+        err = np.clip(np.array([[r["iqm"] - r["iqm_lo"] for r in c], [r["iqm_hi"] - r["iqm"] for r in c]]), 0, None)
+        ax.bar(x + (k - (len(policies) - 1) / 2) * width, iqm, width, yerr=err, capsize=2, label=p)
+    ax.set_xticks(x, fams)
+    ax.set_ylabel(f"{table['metric']} (IQM, 95% CI)")
+    ax.set_ylim(0, 1.05)
+    ax.legend(fontsize=8, ncol=min(4, len(policies)))
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def parse_policy_args(items: Sequence[str]) -> dict[str, list[str]]:
+    """``["name=f1,f2", ...]`` -> ``{"name": ["f1", "f2"]}``.
+
+    Raises:
+        ValueError: an item without ``=``, an empty name or folder list, a name given twice.
+    """
+    runs: dict[str, list[str]] = {}
+    for item in items:
+        name, sep, folders = item.partition("=")
+        parts = [f for f in folders.split(",") if f]
+        if not sep or not name or not parts:
+            raise ValueError(f"compare: expected NAME=FOLDER[,FOLDER...], got {item!r}")
+        if name in runs:
+            raise ValueError(f"compare: policy {name!r} given twice")
+        runs[name] = parts
+    return runs
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m tentarl.evaluation.compare NAME=FOLDER[,FOLDER...]... [--metric M] [--out DIR] [--plot]``; exit 2 on bad input."""
+    parser = argparse.ArgumentParser(prog="python -m tentarl.evaluation.compare",
+                                     description="Policies side by side on one suite (per-family IQM, 95% CI).")
+    parser.add_argument("policies", nargs="+", help="NAME=FOLDER[,FOLDER...] (one eval folder per training seed)")
+    parser.add_argument("--metric", default="success_rate")
+    parser.add_argument("--reps", type=int, default=2000)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", default=None, help="folder for compare.md, compare.json (and compare.png)")
+    parser.add_argument("--plot", action="store_true", help="also draw compare.png (needs --out)")
+    args = parser.parse_args(argv)
+    try:
+        if args.plot and not args.out:
+            raise ValueError("compare: --plot needs --out")
+        table = compare_policies(parse_policy_args(args.policies), metric=args.metric, reps=args.reps, seed=args.seed)
+    except ValueError as e:
+        print(f"compare: error: {e}" if not str(e).startswith(("compare:", "aggregate:")) else f"error: {e}",
+              file=sys.stderr)
+        return 2
+    text = markdown(table)
+    print(text)
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "compare.md").write_text(text + "\n")
+        (out / "compare.json").write_text(json.dumps(table, indent=1))
+        if args.plot:
+            plot(table, out / "compare.png")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

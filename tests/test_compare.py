@@ -1,0 +1,51 @@
+"""python -m tentarl.evaluation.compare: policies side by side on one suite."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from tentarl.evaluation.aggregate import aggregate_scores
+from tentarl.evaluation.compare import compare_policies, main, markdown, parse_policy_args
+
+
+def _suite(folder, scores, *, family="corridor", suite="procedural"):
+    folder.mkdir(parents=True)
+    rows = [{"map": f"{family}/{1000000 + i}", "family": family, "success_rate": s} for i, s in enumerate(scores)]
+    (folder / "suite.json").write_text(json.dumps({"suite": suite, "policy": folder.name, "maps": rows}))
+    return folder
+
+
+def test_a_table_with_seeds_and_a_single_run(tmp_path):
+    seeds = [_suite(tmp_path / f"a{k}", [1.0, 0.8, 0.6, 0.4]) for k in range(3)]
+    planner = _suite(tmp_path / "dwa", [0.0, 0.2, 1.0, 1.0])
+    table = compare_policies({"a": seeds, "dwa": [planner]})
+    a, d = table["cells"]["a"]["corridor"], table["cells"]["dwa"]["corridor"]
+    assert (a["runs"], a["interval"], a["iqm_lo"], a["iqm_hi"]) == (3, "runs", pytest.approx(0.7), pytest.approx(0.7))
+    assert (d["runs"], d["interval"]) == (1, "tasks") and d["iqm_lo"] < d["iqm"] < d["iqm_hi"]
+    text = markdown(table)
+    assert "| family | a (3 runs) | dwa (1 run) |" in text and text.splitlines()[-1].startswith("| mean of IQMs | 0.70 |")
+    assert main([f"a={','.join(map(str, seeds))}", f"dwa={planner}", "--out", str(tmp_path / "out"), "--plot"]) == 0
+    assert {p.name for p in (tmp_path / "out").iterdir()} == {"compare.md", "compare.json", "compare.png"}
+
+
+def test_bad_input_is_named_with_exit_code_2(tmp_path, capsys):
+    a = _suite(tmp_path / "a", [1.0, 0.0])
+    other = _suite(tmp_path / "b", [1.0, 0.0, 1.0])
+    with pytest.raises(ValueError, match=r"expected NAME=FOLDER\[,FOLDER...\], got 'nofolder'"):
+        parse_policy_args(["nofolder"])
+    with pytest.raises(ValueError, match=r"policy 'a' given twice"):
+        parse_policy_args([f"a={a}", f"a={a}"])
+    with pytest.raises(ValueError, match=r"'b' was evaluated on other families or worlds than 'a'"):
+        compare_policies({"a": [a], "b": [other]})
+    assert main([f"a={tmp_path / 'missing'}"]) == 2
+    assert "no suite.json" in capsys.readouterr().err
+    assert main([f"a={a}", "--plot"]) == 2
+    assert "--plot needs --out" in capsys.readouterr().err
+
+
+def test_one_run_resamples_the_worlds_and_a_constant_has_no_spread():
+    assert aggregate_scores([[0.5, 0.5, 0.5]])["iqm_lo"] == aggregate_scores([[0.5, 0.5, 0.5]])["iqm_hi"] == 0.5
+    one_task = aggregate_scores([0.2, 0.4, 0.9])  # 1-D: the runs of one task, as stratified_bootstrap_ci
+    assert (one_task["runs"], one_task["tasks"], one_task["interval"]) == (3, 1, "runs")
