@@ -4,6 +4,7 @@ the policy's actions checked against the policy run directly on the same tensors
 from __future__ import annotations
 
 import csv
+import json
 import math
 
 import pytest
@@ -292,3 +293,17 @@ def test_depth_image_replay_runs_a_tentabot_policy(tmp_path):
     result = replay(bag, policy="pretrained:tentabot_fc", goal=[1.0, 0.0], output_dir=tmp_path / "out",
                     cloud_topic="/camera/depth/image_raw", plot=False)
     assert len(result.actions) == 3
+
+
+def test_a_subgoal_policy_replays_with_the_goal_as_its_target(bags, tmp_path):
+    """pretrained:tentabot_1dcnn_fc steers to a geodesic subgoal in training; a bag has no map, so
+    replay gives it the goal and says so (it used to stop: 'observation.subgoal needs the env's maps')."""
+    from tentarl.evaluation.policies import resolve_policy
+
+    assert resolve_policy("pretrained:tentabot_1dcnn_fc").spec.observation.subgoal == 2.5
+    scans = read_bag(bags["ros1"])
+    result = replay(bags["ros1"], policy="pretrained:tentabot_1dcnn_fc", goal=_goal(scans), output_dir=tmp_path,
+                    plot=False)
+    summary = json.loads(open(result.files["summary"]).read())
+    assert any("subgoal 2.5 m" in n and "its target is the goal itself" in n for n in summary["notes"])
+    assert len(result.actions) == scans.num_scans

@@ -127,6 +127,11 @@ def replay(
         if obs.kind == "tentabot" and "depth" in obs.sensors and not base.has_cloud:
             notes.append("the policy was trained with depth-camera points; the bag gives none (cloud_topic "
                          "not set), so its occupancy values come from the scan alone")
+        if obs.subgoal is not None:  # the geodesic subgoal needs a map, which a bag does not carry
+            notes.append(f"the policy was trained to steer to a subgoal {obs.subgoal:g} m along the geodesic path "
+                         "to the goal; a bag has no map, so its target is the goal itself (give a goal a few "
+                         "metres ahead, as a global planner's waypoint would be)")
+            obs = dataclasses.replace(obs, subgoal=None)
         obs = dataclasses.replace(obs, drop_raw=False)
         observation = build_observation_transforms(obs, base, robot=source.robot)
     report = next((t for t in (observation or ()) if isinstance(t, OccupancyEncoder)), None)
