@@ -20,9 +20,10 @@ from tentarl.evaluation.policies import resolve_policy
 from tentarl.export import export_policy
 from tentarl.training.pretrained import list_pretrained
 
-#: the seven recipes, and the paper-maps tentabot_1dcnn_fc kept beside its world-trained successor
+#: the seven recipes, and the paper-maps policies kept beside their world-trained successors
 SHIPPED = ["laser_1dcnn_fc", "laser_fc", "laser_image_2dcnn_fc", "laser_rings_2dcnn_fc",
-           "tentabot_1dcnn_fc", "tentabot_1dcnn_fc_paper_maps", "tentabot_2dcnn_fc", "tentabot_fc"]
+           "tentabot_1dcnn_fc", "tentabot_1dcnn_fc_paper_maps", "tentabot_2dcnn_fc", "tentabot_fc",
+           "tentabot_fc_paper_maps"]
 HAS_ORT = importlib.util.find_spec("onnxruntime") is not None and importlib.util.find_spec("onnx") is not None
 
 

@@ -101,7 +101,7 @@ def plot(table: Mapping[str, Any], path: str | Path) -> Path:
     fams, policies = table["families"], table["policies"]
     x = np.arange(len(fams))
     width = 0.8 / len(policies)
-    fig, ax = plt.subplots(figsize=(max(6.0, 1.2 * len(fams) * max(1, len(policies)) / 2), 3.6))
+    fig, ax = plt.subplots(figsize=(min(14.0, max(6.0, 2.0 + 0.25 * len(fams) * len(policies))), 4.2))
     for k, p in enumerate(policies):
         c = [table["cells"][p][f] for f in fams]
         iqm = np.array([r["iqm"] for r in c])
@@ -109,8 +109,8 @@ def plot(table: Mapping[str, Any], path: str | Path) -> Path:
         ax.bar(x + (k - (len(policies) - 1) / 2) * width, iqm, width, yerr=err, capsize=2, label=p)
     ax.set_xticks(x, fams)
     ax.set_ylabel(f"{table['metric']} (IQM, 95% CI)")
-    ax.set_ylim(0, 1.05)
-    ax.legend(fontsize=8, ncol=min(4, len(policies)))
+    ax.set_ylim(0, 1.25)  # room for the legend above the bars
+    ax.legend(fontsize=8, ncol=min(3, len(policies)), loc="upper center")
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=120)
