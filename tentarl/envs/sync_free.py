@@ -59,11 +59,14 @@ class SyncFreeTransformedEnv(TransformedEnv):
         return bool(getattr(self.base_env, "sync_free", False))
 
     def _check_layout(self) -> None:
+        if self._cache.get("sync_free_layout"):  # checked once (the cache empties when transforms change)
+            return
         if list(self.reset_keys) != [_RESET] or "done" not in self.done_keys:
             raise ValueError(
                 f"SyncFreeTransformedEnv: a sync-free base env must have the one reset key '_reset' and a "
                 f"root 'done'; got reset_keys={list(self.reset_keys)}, done_keys={list(self.done_keys)}"
             )
+        self._cache["sync_free_layout"] = True
 
     def any_done(self, tensordict: TensorDictBase) -> bool:
         """Sync-free: writes ``"_reset" = "done"`` and answers ``True`` without reading ``done``."""

@@ -152,8 +152,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise ValueError("compare: --plot needs --out")
         table = compare_policies(parse_policy_args(args.policies), metric=args.metric, reps=args.reps, seed=args.seed)
     except ValueError as e:
-        print(f"compare: error: {e}" if not str(e).startswith(("compare:", "aggregate:")) else f"error: {e}",
-              file=sys.stderr)
+        print(f"error: {e}", file=sys.stderr)  # the messages name their source (compare:, aggregate:, a folder)
         return 2
     text = markdown(table)
     print(text)

@@ -284,7 +284,8 @@ def summarize(logs: Sequence[EpisodeLog], *, personal_space: tuple[float, float]
     Returns a dict with ``episodes``; ``success_rate`` / ``failure_rate`` / ``timeout_rate``
     (summing to 1) and the failure causes' ``contact_rate`` / ``too_close_rate`` /
     ``pedestrian_rate`` (fractions of all episodes), each with its ``*_lo`` / ``*_hi`` 95%
-    Wilson bounds, and ``walked_into_rate`` (the part of ``pedestrian_rate`` in which a walker
+    Wilson bounds, as are ``static_failure_rate`` (failures involving no pedestrian: walls,
+    furniture) and ``walked_into_rate`` (the part of ``pedestrian_rate`` in which a walker
     walked into a robot that was not closing in, :attr:`EpisodeLog.walked_into`); ``time_to_goal`` and ``path_length``
     (mean over successes, with ``*_std``; NaN without successes); ``spl``;
     ``closest_pedestrian`` (mean of the per-episode minima over episodes that had a pedestrian;
@@ -309,15 +310,13 @@ def summarize(logs: Sequence[EpisodeLog], *, personal_space: tuple[float, float]
     for outcome in OUTCOMES:
         r, lo, hi = rate(logs, outcome)
         out[f"{outcome}_rate"], out[f"{outcome}_rate_lo"], out[f"{outcome}_rate_hi"] = r, lo, hi
-    for cause in FAILURE_CAUSES:
-        k = sum(1 for e in logs if cause in e.causes)
+    shares = {f"{cause}_rate": (lambda e, c=cause: c in e.causes) for cause in FAILURE_CAUSES}
+    shares["static_failure_rate"] = lambda e: e.outcome == "failure" and "pedestrian" not in e.causes
+    shares["walked_into_rate"] = lambda e: e.walked_into
+    for key, counts in shares.items():
+        k = sum(1 for e in logs if counts(e))
         lo, hi = wilson_interval(k, len(logs))
-        out[f"{cause}_rate"], out[f"{cause}_rate_lo"], out[f"{cause}_rate_hi"] = (
-            k / len(logs) if logs else math.nan, lo, hi)
-    k = sum(1 for e in logs if e.walked_into)
-    lo, hi = wilson_interval(k, len(logs))
-    out["walked_into_rate"], out["walked_into_rate_lo"], out["walked_into_rate_hi"] = (
-        k / len(logs) if logs else math.nan, lo, hi)
+        out[key], out[f"{key}_lo"], out[f"{key}_hi"] = (k / len(logs) if logs else math.nan, lo, hi)
     wins = [e for e in logs if e.success]
     out["time_to_goal"], out["time_to_goal_std"] = _mean_std([e.time for e in wins])
     out["path_length"], out["path_length_std"] = _mean_std([e.path_length for e in wins])

@@ -298,18 +298,9 @@ def run_suite(source: Any, suite: Suite, *, episodes: int | None = None, seed: i
                          max_steps=max_steps, env_options=dict(env_options or {}), log=log)
 
 
-def _static_failures(episodes: Sequence[Any]) -> int:
-    # failures that involved no pedestrian (walls, furniture)
-    return sum(1 for e in episodes if e.outcome == "failure" and "pedestrian" not in e.causes)
-
-
-def _static_failure_rate(episodes: Sequence[Any]) -> float:
-    return _static_failures(episodes) / len(episodes) if episodes else math.nan
-
-
 def family_rows(suite: Suite, logs: Mapping[str, Sequence[Any]], *, policy: str = "") -> list[dict[str, Any]]:
     """One summary row per family: :func:`~tentarl.evaluation.metrics.summarize` of all its episodes,
-    plus ``static_failure_rate`` (failures not involving a pedestrian) and ``worlds``.
+    plus ``worlds``.
 
     Examples:
         >>> from tentarl.evaluation.metrics import EpisodeLog
@@ -323,17 +314,13 @@ def family_rows(suite: Suite, logs: Mapping[str, Sequence[Any]], *, policy: str 
         >>> row["family"], row["worlds"], row["success_rate"], row["pedestrian_rate"], row["static_failure_rate"]
         ('paper', 2, 0.75, 0.25, 0.0)
     """
-    from tentarl.evaluation.metrics import summarize, wilson_interval
+    from tentarl.evaluation.metrics import summarize
 
     rows = []
     for fam in suite.family_names:
         names = [m.name for m, f in zip(suite.maps, suite.families) if f == fam]
         eps = [e for n in names for e in logs.get(n, ())]
-        row = {"policy": policy, "family": fam, "worlds": len(names), **summarize(eps)}
-        row["static_failure_rate"] = _static_failure_rate(eps)
-        lo, hi = wilson_interval(_static_failures(eps), len(eps))
-        row["static_failure_rate_lo"], row["static_failure_rate_hi"] = lo, hi
-        rows.append(row)
+        rows.append({"policy": policy, "family": fam, "worlds": len(names), **summarize(eps)})
     return rows
 
 
@@ -385,8 +372,7 @@ def write_suite_results(suite: Suite, logs: Mapping[str, Sequence[Any]], output_
     out = Path(output_dir)
     out.mkdir(parents=True, exist_ok=True)
     fam_of = {m.name: f for m, f in zip(suite.maps, suite.families)}
-    map_rows = [{"policy": policy, "map": n, "family": fam_of.get(n, ""), **summarize(eps),
-                 "static_failure_rate": _static_failure_rate(eps)} for n, eps in logs.items()]
+    map_rows = [{"policy": policy, "map": n, "family": fam_of.get(n, ""), **summarize(eps)} for n, eps in logs.items()]
     fam_rows = family_rows(suite, logs, policy=policy)
     doc = {"suite": suite.name, "policy": policy, "maps": map_rows, "families": fam_rows}
     (out / "suite.json").write_text(json.dumps(doc, indent=1, default=float))
