@@ -35,22 +35,13 @@ def main() -> None:
     p.add_argument("--no-sync-free", action="store_true", help="warp: keep the CPU default sync_free=False")
     a = p.parse_args()
 
-    from tentarl.envs import NavigationEnv
     from tentarl.training import PPOTrainer, load_config
 
-    if a.backend == "warp" and not a.no_sync_free:
-        init = NavigationEnv.__init__
-
-        def sync_free_init(self, *args, **kwargs):  # the CUDA default, on Warp's CPU device
-            kwargs["sync_free"] = True
-            init(self, *args, **kwargs)
-
-        NavigationEnv.__init__ = sync_free_init
     overrides = [f"recipe={a.recipe}", f"backend={a.backend}", "progress=false", f"env.max_steps={a.max_steps}",
                  f"ppo.num_envs={a.num_envs}", f"ppo.frames_per_batch={a.num_envs * a.steps}",
                  f"ppo.minibatch_size={a.num_envs * a.steps // 2}"]
-    if a.backend == "warp":
-        overrides += ["env_device=cpu", "observation.occupancy_method=dense"]
+    if a.backend == "warp":  # sync_free=true: the CUDA default, on Warp's CPU device
+        overrides += ["env_device=cpu", "observation.occupancy_method=dense", f"sync_free={str(not a.no_sync_free).lower()}"]
     cfg = load_config(overrides)
     collector = PPOTrainer(cfg, output_dir=tempfile.mkdtemp()).make_collector("t2d")
     batches = iter(collector)

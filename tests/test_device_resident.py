@@ -291,6 +291,14 @@ def test_sync_free_pedestrians_never_read_the_device(monkeypatch):
     assert torch.equal(fixed[0].state, fixed[1].state)
 
 
+def test_sync_free_in_the_training_config_needs_the_warp_backend():
+    from tentarl.training import load_config
+
+    with pytest.raises(ValueError, match=r"sync_free=true needs backend=warp.*'mujoco'"):
+        load_config(["sync_free=true"])
+    assert load_config(["backend=warp", "sync_free=false"]).sync_free is False
+
+
 def test_sync_free_must_be_a_bool():
     with pytest.raises(ValueError, match=r"sync_free: expected a bool or None, got 'yes'"):
         PedestrianSimulator([load_map("t0s")], sync_free="yes")
@@ -377,17 +385,11 @@ def test_a_collector_on_a_sync_free_env_never_reads_the_device(monkeypatch, tmp_
     the collector's bookkeeping) of the trainer's collector on a sync-free warp env: no host read,
     no data-dependent size, no tensor built from host data, while episodes end and restart."""
     pytest.importorskip("mujoco_warp", reason="the 'warp' extra (mujoco-warp) is not installed")
-    from tentarl.envs import NavigationEnv, SyncFreeTransformedEnv
+    from tentarl.envs import SyncFreeTransformedEnv
     from tentarl.training import PPOTrainer, load_config
 
-    init = NavigationEnv.__init__
-
-    def sync_free_init(self, *args, **kwargs):  # the CUDA default, on Warp's CPU device
-        kwargs["sync_free"] = True
-        init(self, *args, **kwargs)
-
-    monkeypatch.setattr(NavigationEnv, "__init__", sync_free_init)
-    cfg = load_config(["recipe=tentabot_1dcnn_fc", "backend=warp", "env_device=cpu", "progress=false",
+    # sync_free=true: the CUDA default, on Warp's CPU device
+    cfg = load_config(["recipe=tentabot_1dcnn_fc", "backend=warp", "env_device=cpu", "sync_free=true", "progress=false",
                        "observation.occupancy_method=dense", "env.max_steps=4", "ppo.num_envs=3",
                        "ppo.frames_per_batch=24", "ppo.minibatch_size=12"])
     collector = PPOTrainer(cfg, output_dir=tmp_path).make_collector("t2d")

@@ -79,6 +79,7 @@ def make_env(
     recipe: Any = None,
     config: EnvConfig | str | Path | None = None,
     backend: str = "mujoco",
+    sync_free: bool | None = None,
     **options: Any,
 ):
     """Builds a :class:`NavigationEnv`, or with ``recipe`` the recipe's policy environment.
@@ -105,6 +106,8 @@ def make_env(
             a TrainConfig recipe's ``env``, else the defaults.
         backend: the physics backend: ``"mujoco"`` (MuJoCo C on the CPU) or ``"warp"`` (MuJoCo
             Warp on ``device``; the ``warp`` extra), see :mod:`tentarl.envs.backends`.
+        sync_free: no step or reset waits for the device (:class:`NavigationEnv`'s
+            ``sync_free``; ``None``: on with a CUDA device-resident backend).
         **options: overrides of :class:`EnvConfig` fields (e.g. ``max_steps=500``,
             ``use_depth_camera=False``, ``num_threads=1``).
 
@@ -140,7 +143,8 @@ def make_env(
     if options:
         config = config.replace(**options)
     maps = _resolve_maps(map, num_envs)
-    env = NavigationEnv(maps, robot=robot or "turtlebot3", config=config, seed=seed, device=device, backend=backend)
+    env = NavigationEnv(maps, robot=robot or "turtlebot3", config=config, seed=seed, device=device, backend=backend,
+                        sync_free=sync_free)
     env.set_seed(seed)
     if recipe is None:
         return env

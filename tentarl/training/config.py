@@ -229,6 +229,10 @@ class TrainConfig:
         env_device: where the environments run.
         backend: the env's physics backend: ``mujoco`` (MuJoCo C, CPU) or ``warp`` (MuJoCo Warp on
             ``env_device``; the ``warp`` extra).
+        sync_free: (``warp`` only) no env step or reset waits for the device
+            (:class:`tentarl.envs.NavigationEnv`'s ``sync_free``); ``None``: the backend's default,
+            on when ``env_device`` is CUDA. ``true`` on ``env_device=cpu`` runs the CUDA code path on
+            Warp's CPU device (tests, ``benchmarks/host_reads.py``).
         collector: ``single`` | ``multi`` | ``ray`` | ``auto`` (multi when ``ppo.num_workers > 1``);
             ``ray``: ``ppo.num_workers`` remote Ray workers (the ``ray`` extra).
         ray_address: with ``collector=ray``, the Ray cluster to join (``host:port``,
@@ -278,6 +282,7 @@ class TrainConfig:
     device: str = "cpu"
     env_device: str = "cpu"
     backend: str = "mujoco"
+    sync_free: bool | None = None
     collector: str = "auto"
     ray_address: str | None = None
     threads: int | None = DEFAULT_THREADS
@@ -304,6 +309,8 @@ class TrainConfig:
             raise ValueError(f"collector must be 'auto', 'single', 'multi' or 'ray', got {self.collector!r}")
         if self.backend not in ("mujoco", "warp"):
             raise ValueError(f"backend must be 'mujoco' or 'warp', got {self.backend!r}")
+        if self.sync_free and self.backend != "warp":
+            raise ValueError(f"sync_free=true needs backend=warp (a device-resident backend), got backend={self.backend!r}")
         if self.ray_address is not None and self.collector != "ray":
             raise ValueError(f"ray_address={self.ray_address!r} needs collector=ray (got collector={self.collector!r})")
         _check_int("train", "log_interval", self.log_interval, 1)

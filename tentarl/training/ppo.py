@@ -46,7 +46,7 @@ def make_training_env(config: TrainConfig, map_name: str, *, num_envs: int, seed
     from tentarl.envs import make_env
 
     env = make_env(map=map_name, num_envs=num_envs, seed=seed, device=config.env_device, recipe=config,
-                   backend=config.backend)
+                   backend=config.backend, sync_free=config.sync_free)
     if config.curriculum.worlds is not None:
         # generated worlds hold different numbers of pedestrians: drop the [N, P] ground truth
         # (the policy does not read it) so that the workers' batches stack
