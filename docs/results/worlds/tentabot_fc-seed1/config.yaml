@@ -87,11 +87,14 @@ env:
   timeout_reward: -5.0
   progress_weight: 0.5
   step_penalty: -5.0
+  personal_space_weight: 0.0
+  personal_space_distance: 0.9
   use_depth_camera: true
   num_threads: 2
   world_margin: 1.0
   pedestrians_avoid_walls: null
   pedestrians_react_to_robot: false
+  pedestrians_react_probability: 1.0
 total_frames: 2000000
 seed: 1
 device: cpu
