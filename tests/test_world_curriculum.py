@@ -28,6 +28,31 @@ def test_weights_pick_families():
     assert {parse_world_name(n).family for n in cur.worlds(num_envs=20, rng=random.Random(0))} == {"corridor"}
 
 
+def test_fixed_maps_are_drawn_beside_the_families():
+    cur = WorldCurriculum(WorldCurriculumConfig(families=["corridor"], maps=["t2d", "t1d"], weights=[1.0, 2.0, 1.0],
+                                                start_difficulty=0.5))
+    names = cur.worlds(num_envs=400, rng=random.Random(0))
+    counts = {n: names.count(n) for n in ("t2d", "t1d")}
+    worlds = [parse_world_name(n) for n in names if n not in counts]
+    assert {w.family for w in worlds} == {"corridor"} and 70 < len(worlds) < 130  # weight 1 of 4
+    assert 160 < counts["t2d"] < 240 and 70 < counts["t1d"] < 130
+    # without maps the draws are the families' alone, as before maps existed
+    # (the family of each world is the one `choices` over the family names picks: runs from
+    # before `maps` existed draw the same worlds)
+    plain = WorldCurriculum(WorldCurriculumConfig(families=["corridor", "crowd"]))
+    drawn = [parse_world_name(n).family for n in plain.worlds(num_envs=16, rng=random.Random(3))]
+    assert drawn == random.Random(3).choices(["corridor", "crowd"], k=16) and len(set(drawn)) == 2
+
+
+def test_the_test_maps_and_unknown_maps_are_refused_in_training():
+    with pytest.raises(ValueError, match=r"maps\[1\]: 'm5' is a test map \(suite 'paper'"):
+        WorldCurriculumConfig(maps=["t2d", "m5"])
+    with pytest.raises(ValueError, match=r"maps\[0\].*'nowhere'"):
+        WorldCurriculumConfig(maps=["nowhere"])
+    with pytest.raises(ValueError, match=r"expected 8 non-negative weights \(families, then maps\)"):
+        WorldCurriculumConfig(maps=["t2d"], weights=[1.0] * 7)
+
+
 def test_difficulty_rises_with_success_and_falls_with_failure():
     cfg = WorldCurriculumConfig(families=["corridor"], window=10, step=0.2, raise_at=0.8, lower_at=0.3,
                                 max_difficulty=0.6)

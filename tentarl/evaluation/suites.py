@@ -150,6 +150,25 @@ def list_suites() -> list[str]:
     return sorted(p.stem for p in _suite_dir().glob("*.yaml"))
 
 
+def suite_map_names() -> dict[str, str]:
+    """The named maps the shipped suites evaluate on, each with its (first) suite: the test maps,
+    which training must not see (:class:`tentarl.training.curriculum.WorldCurriculumConfig` refuses them).
+
+    Examples:
+        >>> from tentarl.evaluation.suites import suite_map_names
+        >>> suite_map_names()["m5"]
+        'paper'
+    """
+    from tentarl.config import load_yaml
+
+    names: dict[str, str] = {}
+    for suite in list_suites():
+        for group in load_yaml(SuiteConfig, suite_path(suite)).groups.values():
+            for n in group:
+                names.setdefault(str(n), suite)
+    return names
+
+
 def suite_path(name: str) -> Path:
     """File of a shipped suite; ``ValueError`` naming an unknown one."""
     path = _suite_dir() / f"{name}.yaml"

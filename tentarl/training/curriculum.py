@@ -145,7 +145,8 @@ class WorldCurriculumConfig:
 
     Each training world is drawn on its own: a family (uniform, or by ``weights``), a training
     seed (uniform in :data:`tentarl.sim.worlds.TRAIN_SEEDS`) and a difficulty uniform in
-    ``[level - spread, level]`` (clipped to ``[0, 1]``), where ``level`` starts at
+    ``[level - spread, level]`` (clipped to ``[0, 1]``), or one of the fixed ``maps`` (drawn like
+    a family, used as it is at every level), where ``level`` starts at
     ``start_difficulty``. After each window of ``window`` finished episodes, the level rises by
     ``step`` when their success rate is at least ``raise_at`` and falls by ``step`` when it is
     below ``lower_at`` (never below 0 nor above ``max_difficulty``). Every ``refresh_every``
@@ -153,7 +154,9 @@ class WorldCurriculumConfig:
 
     Args:
         families: World families to draw from (:func:`tentarl.sim.worlds.list_families`).
-        weights: Relative sampling weights of ``families`` (``None``: uniform).
+        maps: Fixed maps drawn beside the families (names or YAML paths, e.g. the paper's
+            training map ``t2d``). The shipped suites' maps (M1-M5) are test maps and refused.
+        weights: Relative sampling weights of ``families`` then ``maps`` (``None``: uniform).
         start_difficulty: Initial level in ``[0, 1]``.
         max_difficulty: Highest level.
         step: Level change per window.
@@ -173,6 +176,7 @@ class WorldCurriculumConfig:
     """
 
     families: tuple[str, ...] = ("clutter", "corridor", "rooms", "office", "dead_end", "crowd", "museum")
+    maps: tuple[str, ...] = ()
     weights: tuple[float, ...] | None = None
     start_difficulty: float = 0.0
     max_difficulty: float = 1.0
@@ -194,11 +198,28 @@ class WorldCurriculumConfig:
         for f in self.families:
             if f not in known:
                 raise ValueError(f"curriculum.worlds.families: unknown family {f!r} (known: {', '.join(known)})")
+        self.maps = tuple(self.maps)
+        if self.maps:
+            from tentarl.evaluation.suites import suite_map_names
+            from tentarl.sim.maps import load_map
+
+            tests = suite_map_names()
+            for i, m in enumerate(self.maps):
+                if not isinstance(m, str) or not m:
+                    raise ValueError(f"curriculum.worlds.maps[{i}]: expected a map name or YAML path, got {m!r}")
+                if m in tests:
+                    raise ValueError(f"curriculum.worlds.maps[{i}]: {m!r} is a test map (suite {tests[m]!r}); "
+                                     "train on the training maps (t0s, t0d, t1s, t1d, t2d) or generated worlds")
+                try:
+                    load_map(m)
+                except ValueError as e:
+                    raise ValueError(f"curriculum.worlds.maps[{i}]: {e}") from None
         if self.weights is not None:
             self.weights = tuple(float(w) for w in self.weights)
-            if len(self.weights) != len(self.families) or any(not (w >= 0 and math.isfinite(w)) for w in self.weights) \
+            if len(self.weights) != len(self.families) + len(self.maps) or any(not (w >= 0 and math.isfinite(w)) for w in self.weights) \
                     or sum(self.weights) <= 0:
-                raise ValueError(f"curriculum.worlds.weights: expected {len(self.families)} non-negative weights "
+                raise ValueError(f"curriculum.worlds.weights: expected {len(self.families) + len(self.maps)} "
+                                 "non-negative weights (families, then maps) "
                                  f"with a positive sum, got {self.weights!r}")
         for name in ("start_difficulty", "max_difficulty", "step", "raise_at", "spread"):
             v = getattr(self, name)
@@ -260,10 +281,13 @@ class WorldCurriculum:
         from tentarl.sim.worlds import TRAIN_SEEDS, world_name
 
         cfg = self.config
-        fams = rng.choices(cfg.families, weights=cfg.weights, k=int(num_envs))
+        picks = rng.choices(range(len(cfg.families) + len(cfg.maps)), weights=cfg.weights, k=int(num_envs))
         lo = max(self.level - cfg.spread, 0.0)
-        return [world_name(f, rng.randrange(TRAIN_SEEDS.start, TRAIN_SEEDS.stop), round(rng.uniform(lo, self.level), 2))
-                for f in fams]
+        nfam = len(cfg.families)
+        return [cfg.maps[k - nfam] if k >= nfam else
+                world_name(cfg.families[k], rng.randrange(TRAIN_SEEDS.start, TRAIN_SEEDS.stop),
+                           round(rng.uniform(lo, self.level), 2))
+                for k in picks]
 
     def record(self, *, frames: int, successes: torch.Tensor | Sequence[bool] = ()) -> None:
         """Adds frames and finished episodes' success flags; moves the level after each full window."""
