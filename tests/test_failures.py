@@ -27,6 +27,14 @@ def test_the_gallery_replays_the_world_and_draws_its_failure(tmp_path):
     assert "corridor_timeout.png" in (tmp_path / "out" / "failures.md").read_text()
 
 
+def test_maps_picks_one_picture_per_map(tmp_path):
+    run = _fake_suite_run(tmp_path / "run")
+    made = failure_gallery(run, out_dir=tmp_path / "out", maps=["corridor/1000001@0.5"])
+    assert [(m["family"], m["file"]) for m in made] == [("corridor", "corridor-1000001@0.5_timeout.png")]
+    with pytest.raises(ValueError, match=r"maps: \['m5'\] not in the suite run"):
+        failure_gallery(run, out_dir=tmp_path / "out", maps=["m5"])
+
+
 def test_a_kind_the_run_does_not_have_draws_nothing(tmp_path):
     run = _fake_suite_run(tmp_path / "run")
     assert failure_gallery(run, out_dir=tmp_path / "out", kinds=["pedestrian", "static"]) == []

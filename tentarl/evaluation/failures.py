@@ -112,15 +112,18 @@ def failure_gallery(
     out_dir: str | Path,
     policy: str | None = None,
     families: Sequence[str] | None = None,
+    maps: Sequence[str] | None = None,
     kinds: Sequence[str] = KINDS,
 ) -> list[dict[str, Any]]:
-    """Pictures of the first failure of each kind per family in a suite run.
+    """Pictures of the first failure of each kind per family (or per map) in a suite run.
 
     Args:
         run_dir: a ``tentarl-eval suite=...`` output folder (``suite.json``, ``config.json``).
         out_dir: where the PNGs and ``failures.md`` go.
         policy: the policy to replay (default: the run's ``policy`` in ``config.json``).
         families: only these families (default: all of the suite's).
+        maps: instead of one picture per family and kind, one per map of these (names as in
+            the suite's results, e.g. ``m5``; pictures ``<map>_<kind>.png``, ``/`` written ``-``).
         kinds: failure kinds to look for (:data:`KINDS`).
 
     Returns:
@@ -128,7 +131,7 @@ def failure_gallery(
 
     Raises:
         FileNotFoundError: ``run_dir`` lacks ``suite.json`` or ``config.json`` (named).
-        ValueError: an unknown kind (named).
+        ValueError: an unknown kind or a map the suite run does not hold (named).
     """
     from tentarl.evaluation.policies import resolve_policy
     from tentarl.evaluation.runner import run_episodes
@@ -151,14 +154,23 @@ def failure_gallery(
         source.subgoal = cfg["subgoal"]
     seed = int(cfg.get("seed", 0))
     out_dir.mkdir(parents=True, exist_ok=True)
+    rows = suite["maps"]
+    if maps is not None:
+        missing = [m for m in maps if m not in {row["map"] for row in rows}]
+        if missing:
+            raise ValueError(f"maps: {missing} not in the suite run {run_dir} (its maps: {[r['map'] for r in rows]})")
+        units = [(m, lambda row, m=m: row["map"] == m) for m in maps]
+    else:
+        units = [(f, lambda row, f=f: row["family"] == f) for f in families or sorted({row["family"] for row in rows})]
     made: list[dict[str, Any]] = []
-    for family in families or sorted({row["family"] for row in suite["maps"]}):
+    for unit, selects in units:
         for kind in kinds:
-            hit = next(((k, row) for k, row in enumerate(suite["maps"])
-                        if row["family"] == family and row.get(_RATE[kind], 0.0) > 1e-9), None)
+            hit = next(((k, row) for k, row in enumerate(rows) if selects(row) and row.get(_RATE[kind], 0.0) > 1e-9),
+                       None)
             if hit is None:
                 continue
             k, row = hit
+            family = row["family"]
             episodes = int(row["episodes"])
             env = source.make_env(row["map"], num_envs=episodes, seed=seed + k,
                                   max_steps=cfg.get("max_steps") or None)
@@ -170,7 +182,7 @@ def failure_gallery(
             if log is None:  # pragma: no cover - the replay differs from the evaluation
                 raise RuntimeError(f"{row['map']}: the replay (seed {seed + k}) has no {kind} failure; "
                                    "was the suite run with another seed or max_steps?")
-            name = f"{family}_{kind}.png"
+            name = f"{unit}_{kind}.png".replace("/", "-")  # a world name holds a slash
             plot_failure(load_map(row["map"]), log, out_dir / name)
             made.append({"family": family, "kind": kind, "world": row["map"], "episode": log.episode, "file": name})
     lines = [f"Failures of `{source.name}` on suite `{suite.get('suite')}` (first of each kind per family)", "",
@@ -188,11 +200,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--out", required=True, help="folder for the PNGs and failures.md")
     parser.add_argument("--policy", default=None, help="policy to replay (default: the run's)")
     parser.add_argument("--families", nargs="+", default=None)
+    parser.add_argument("--maps", nargs="+", default=None, help="one picture per map of these (e.g. m5)")
     parser.add_argument("--kinds", nargs="+", default=list(KINDS))
     args = parser.parse_args(argv)
     try:
         made = failure_gallery(args.run_dir, out_dir=args.out, policy=args.policy, families=args.families,
-                               kinds=args.kinds)
+                               maps=args.maps, kinds=args.kinds)
     except (FileNotFoundError, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
