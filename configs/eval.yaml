@@ -30,7 +30,7 @@ hydra:
         policy=<run folder | checkpoint file | pretrained:NAME | tentabot_heuristic | dwa | teb>
         maps=[m1,m2,m3,m4,m5] episodes=50 seed=0 max_steps=null output_dir=PATH plots=true
         threads=1 env.<field>=value planner.<field>=value (planner policies: planner=<policy>
-        is picked for you) suite=paper|paper_random|procedural (replaces maps)
+        is picked for you) suite=paper|paper_random|procedural|testing (replaces maps)
 
       Groups:
       $APP_CONFIG_GROUPS

@@ -16,7 +16,7 @@ from tentarl.sim.worlds import TEST_SEEDS, TRAIN_SEEDS, parse_world_name
 
 
 def test_shipped_suites():
-    assert {"paper", "paper_random", "procedural"} <= set(list_suites())
+    assert {"paper", "paper_random", "procedural", "testing"} <= set(list_suites())
     paper = load_suite("paper")
     assert [m.name for m in paper.maps] == ["m1", "m2", "m3", "m4", "m5"] and paper.episodes == 50
     assert all(r.is_point for m in paper.maps for r in m.start_regions + m.goal_regions)

@@ -47,6 +47,8 @@ def test_fixed_maps_are_drawn_beside_the_families():
 def test_the_test_maps_and_unknown_maps_are_refused_in_training():
     with pytest.raises(ValueError, match=r"maps\[1\]: 'm5' is a test map \(suite 'paper'"):
         WorldCurriculumConfig(maps=["t2d", "m5"])
+    with pytest.raises(ValueError, match=r"'testing_lvl_3' is a test map \(suite 'testing'"):
+        WorldCurriculumConfig(maps=["testing_lvl_3"])
     with pytest.raises(ValueError, match=r"maps\[0\].*'nowhere'"):
         WorldCurriculumConfig(maps=["nowhere"])
     with pytest.raises(ValueError, match=r"expected 8 non-negative weights \(families, then maps\)"):

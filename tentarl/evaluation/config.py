@@ -30,7 +30,7 @@ class EvalConfig:
         policy: a checkpoint (run folder or file), ``pretrained:NAME``, or a planner name.
         maps: map names, YAML paths or generated world names (``corridor/17@0.8``).
         suite: a test suite that replaces ``maps`` (:mod:`tentarl.evaluation.suites`): on the
-            command line the config group ``suite=paper|paper_random|procedural``
+            command line the config group ``suite=paper|paper_random|procedural|testing``
             (``configs/suite``, composed as a mapping); in Python also a name or a YAML path.
             Resolved and validated here (an unknown map or family is named).
         episodes: episodes per map (the parallel worlds of one env; ``None``: the suite's, else 50).

@@ -185,7 +185,8 @@ def failure_gallery(
             name = f"{unit}_{kind}.png".replace("/", "-")  # a world name holds a slash
             plot_failure(load_map(row["map"]), log, out_dir / name)
             made.append({"family": family, "kind": kind, "world": row["map"], "episode": log.episode, "file": name})
-    lines = [f"Failures of `{source.name}` on suite `{suite.get('suite')}` (first of each kind per family)", "",
+    per = "map" if maps is not None else "family"
+    lines = [f"Failures of `{source.name}` on suite `{suite.get('suite')}` (first of each kind per {per})", "",
              "| family | kind | world | episode | picture |", "|---|---|---|---|---|"]
     lines += [f"| {m['family']} | {m['kind']} | `{m['world']}` | {m['episode']} | ![]({m['file']}) |" for m in made]
     (out_dir / "failures.md").write_text("\n".join(lines) + "\n")

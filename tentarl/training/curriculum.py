@@ -155,7 +155,8 @@ class WorldCurriculumConfig:
     Args:
         families: World families to draw from (:func:`tentarl.sim.worlds.list_families`).
         maps: Fixed maps drawn beside the families (names or YAML paths, e.g. the paper's
-            training map ``t2d``). The shipped suites' maps (M1-M5) are test maps and refused.
+            training map ``t2d``). The shipped suites' maps (M1-M5, testing_lvl_1..10) are test
+            maps and refused (:func:`tentarl.evaluation.suites.suite_map_names`).
         weights: Relative sampling weights of ``families`` then ``maps`` (``None``: uniform).
         start_difficulty: Initial level in ``[0, 1]``.
         max_difficulty: Highest level.
@@ -209,7 +210,7 @@ class WorldCurriculumConfig:
                     raise ValueError(f"curriculum.worlds.maps[{i}]: expected a map name or YAML path, got {m!r}")
                 if m in tests:
                     raise ValueError(f"curriculum.worlds.maps[{i}]: {m!r} is a test map (suite {tests[m]!r}); "
-                                     "train on the training maps (t0s, t0d, t1s, t1d, t2d) or generated worlds")
+                                     "train on maps no shipped suite evaluates on, or on generated worlds")
                 try:
                     load_map(m)
                 except ValueError as e:
