@@ -3,9 +3,11 @@
 #   tentarl-train recipe=tentabot_1dcnn_fc ppo=fast ppo.num_envs=64 total_frames=200000 seed=1
 #   tentarl-train -m seed=0,1,2 recipe=laser_fc ppo=fast
 #   tentarl-train recipe=laser_fc --cfg job
+#   tentarl-train recipe=laser_fc protocol=worlds seed=0   (docs/recipes.md, "Protocols")
 defaults:
   - train_schema
   - recipe: tentabot_fc
+  - protocol: null
   - _self_
   - override hydra/job_logging: none
 
@@ -25,7 +27,8 @@ hydra:
 
       Usage: tentarl-train [-m] [key=value ...] [--cfg job] [--help]
 
-      Groups (pick one option each; a recipe picks observation, model, ppo and curriculum):
+      Groups (pick one option each; a recipe picks observation, model, ppo and curriculum;
+        a protocol, e.g. protocol=worlds, then overrides ppo, curriculum and the budget):
       $APP_CONFIG_GROUPS
       Common overrides: total_frames=N seed=N device=cpu|cuda ppo.num_envs=N
         ppo.num_workers=N output_dir=PATH (default runs/<recipe>-<ppo set>-seed<seed>; an

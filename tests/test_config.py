@@ -10,7 +10,7 @@ import pytest
 import torch
 import yaml
 
-from tentarl.config import DEFAULT_THREADS, ConfigError, from_plain
+from tentarl.config import DEFAULT_THREADS, ConfigError, from_plain, replace
 from tentarl.envs import EnvConfig, make_env
 from tentarl.evaluation import EvalConfig
 from tentarl.evaluation.cli import evaluate
@@ -61,6 +61,7 @@ def test_no_yaml_copy_of_the_defaults():
     (["env.max_steps=0"], r"env.max_steps must be a positive int"),
     (["ppo=turbo"], r"ppo/turbo"),
     (["recipe=nope"], r"recipe/nope"),
+    (["protocol=nope"], r"protocol/nope.*worlds worlds_social"),
 ])
 def test_type_key_and_range_errors_name_the_value(overrides, match):
     with pytest.raises(ConfigError, match=match):
@@ -74,6 +75,39 @@ def test_stored_configs_load_through_the_schema():
         from_plain(TrainConfig, {"env": {"speed": 1}}, where="ckpt")
     with pytest.raises(ConfigError, match="empty.yaml: expected a mapping, got NoneType"):
         from_plain(EnvConfig, None, where="empty.yaml")
+
+
+# ------------------------------------------------------------------------------ protocols
+RECIPES = ["laser_1dcnn_fc", "laser_fc", "laser_image_2dcnn_fc", "laser_rings_2dcnn_fc",
+           "tentabot_1dcnn_fc", "tentabot_2dcnn_fc", "tentabot_fc"]
+
+
+@pytest.mark.parametrize("recipe", RECIPES)
+def test_protocol_worlds_is_the_equal_budget_command(recipe):
+    """``protocol=worlds`` is exactly the command the generalization results were trained with."""
+    explicit = ["ppo=fast", "curriculum=worlds", "observation.subgoal=2.5", "total_frames=2000000"]
+    assert load_config([f"recipe={recipe}", "protocol=worlds"]) == load_config(
+        [f"recipe={recipe}", *explicit, "protocol_name=worlds"])
+    assert load_config([f"recipe={recipe}"]).total_frames is None  # no protocol: the recipe alone
+
+
+def test_protocol_worlds_social_changes_only_the_walkers_the_reward_and_the_maps():
+    worlds = load_config(["recipe=tentabot_fc", "protocol=worlds"])
+    social = load_config(["recipe=tentabot_fc", "protocol=worlds_social"])
+    assert social.env.pedestrians_react_to_robot and social.env.pedestrians_react_probability == 0.5
+    assert social.env.personal_space_weight > 0 and tuple(social.curriculum.worlds.maps) == ("t2d",)
+    undo_env = dict(pedestrians_react_to_robot=False, pedestrians_react_probability=1.0,
+                    personal_space_weight=0.0, personal_space_distance=worlds.env.personal_space_distance)
+    assert social.env.replace(**undo_env) == worlds.env
+    assert replace(social.curriculum.worlds, maps=type(social.curriculum.worlds.maps)()) == worlds.curriculum.worlds
+    assert (social.ppo, social.observation, social.model, social.total_frames) == (
+        worlds.ppo, worlds.observation, worlds.model, worlds.total_frames)
+    # each protocol has its own default run folder, apart from the PPO set's
+    assert (worlds.run_dir, social.run_dir, load_config(["recipe=tentabot_fc", "ppo=fast"]).run_dir) == (
+        "runs/tentabot_fc-worlds-seed0", "runs/tentabot_fc-worlds_social-seed0", "runs/tentabot_fc-fast-seed0")
+    # a later override still wins over the protocol
+    assert load_config(["recipe=tentabot_fc", "protocol=worlds_social", "env.personal_space_weight=0.3"]
+                       ).env.personal_space_weight == 0.3
 
 
 # ------------------------------------------------------------------------------ run folders

@@ -220,6 +220,8 @@ class TrainConfig:
 
     Args:
         recipe_name: the recipe (``configs/recipe``) the run was composed from.
+        protocol_name: the training protocol (``configs/protocol``, e.g. ``worlds``) the run was
+            composed with, if any; it names the default run folder instead of the PPO set.
         observation, model, ppo, curriculum: the recipe's parts.
         robot: robot config name (``configs/robot``).
         env: the navigation env's settings (``env.<field>=value`` on the command line).
@@ -271,6 +273,7 @@ class TrainConfig:
     """
 
     recipe_name: str = "tentabot_fc"
+    protocol_name: str | None = None
     observation: ObservationConfig = field(default_factory=ObservationConfig)
     model: ModelConfig = field(default_factory=ModelConfig)
     ppo: PPOConfig = field(default_factory=PPOConfig)
@@ -349,10 +352,17 @@ class TrainConfig:
 
     @property
     def run_dir(self) -> str:
-        """The run folder: ``output_dir``, or ``runs/<recipe>-<ppo set>-seed<seed>``."""
+        """The run folder: ``output_dir``, or ``runs/<recipe>-<protocol or PPO set>-seed<seed>``.
+
+        Examples:
+            >>> from tentarl.training import load_config
+            >>> load_config(["recipe=laser_fc", "protocol=worlds", "seed=2"]).run_dir
+            'runs/laser_fc-worlds-seed2'
+        """
         if self.output_dir is not None:
             return self.output_dir
-        return os.path.join("runs", f"{self.recipe_name}-{self.ppo.name}-seed{self.seed}")
+        middle = self.protocol_name or self.ppo.name
+        return os.path.join("runs", f"{self.recipe_name}-{middle}-seed{self.seed}")
 
     @property
     def use_multi_collector(self) -> bool:
