@@ -31,7 +31,7 @@ hydra:
         a protocol, e.g. protocol=worlds, then overrides ppo, curriculum and the budget):
       $APP_CONFIG_GROUPS
       Common overrides: total_frames=N seed=N device=cpu|cuda ppo.num_envs=N
-        ppo.num_workers=N output_dir=PATH (default runs/<recipe>-<ppo set>-seed<seed>; an
+        ppo.num_workers=N output_dir=PATH (default runs/<recipe>-<protocol or ppo set>-seed<seed>; an
         existing run folder resumes) resume=false progress=false threads=N env.<field>=value
       Sweeps: tentarl-train -m seed=0,1,2 ...   Resolved config: --cfg job
 

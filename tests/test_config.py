@@ -16,6 +16,7 @@ from tentarl.evaluation import EvalConfig
 from tentarl.evaluation.cli import evaluate
 from tentarl.models import ModelConfig, PolicySpec
 from tentarl.training import CurriculumConfig, PPOConfig, TrainConfig, load_config, load_checkpoint, train
+from tentarl.training.config import list_recipes
 from tentarl.training.cli import export as export_cli
 from tentarl.training.cli import train as train_cli
 from tentarl.training.pretrained import list_pretrained
@@ -78,11 +79,7 @@ def test_stored_configs_load_through_the_schema():
 
 
 # ------------------------------------------------------------------------------ protocols
-RECIPES = ["laser_1dcnn_fc", "laser_fc", "laser_image_2dcnn_fc", "laser_rings_2dcnn_fc",
-           "tentabot_1dcnn_fc", "tentabot_2dcnn_fc", "tentabot_fc"]
-
-
-@pytest.mark.parametrize("recipe", RECIPES)
+@pytest.mark.parametrize("recipe", list_recipes())
 def test_protocol_worlds_is_the_equal_budget_command(recipe):
     """``protocol=worlds`` is exactly the command the generalization results were trained with."""
     explicit = ["ppo=fast", "curriculum=worlds", "observation.subgoal=2.5", "total_frames=2000000"]
@@ -99,7 +96,7 @@ def test_protocol_worlds_social_changes_only_the_walkers_the_reward_and_the_maps
     undo_env = dict(pedestrians_react_to_robot=False, pedestrians_react_probability=1.0,
                     personal_space_weight=0.0, personal_space_distance=worlds.env.personal_space_distance)
     assert social.env.replace(**undo_env) == worlds.env
-    assert replace(social.curriculum.worlds, maps=type(social.curriculum.worlds.maps)()) == worlds.curriculum.worlds
+    assert replace(social.curriculum.worlds, maps=()) == worlds.curriculum.worlds
     assert (social.ppo, social.observation, social.model, social.total_frames) == (
         worlds.ppo, worlds.observation, worlds.model, worlds.total_frames)
     # each protocol has its own default run folder, apart from the PPO set's
