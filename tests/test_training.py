@@ -51,6 +51,15 @@ def test_resume_from_checkpoint_and_export(tmp_path):
     # a run folder of another network refuses to resume, naming the recipe
     with pytest.raises(ValueError, match="laser_fc"):
         train(load_config(["recipe=laser_1dcnn_fc", "total_frames=64", *TINY]), output_dir=tmp_path)
+    # so does the same network with another learning problem, naming each changed setting; the
+    # checkpoint stays as it was, and the CLI exits 2
+    with pytest.raises(ValueError, match=r"ppo\.lr: 0\.0002 -> 0\.001; curriculum\.worlds: None -> \{\.\.\.\}"):
+        train(load_config(["recipe=laser_fc", "total_frames=64", "ppo.lr=0.001", "curriculum=worlds", *TINY]),
+              output_dir=tmp_path)
+    with pytest.raises(SystemExit) as exit_info:
+        train_cli(["recipe=laser_fc", "total_frames=64", "seed=1", *TINY, f"output_dir={tmp_path}"])
+    assert exit_info.value.code == 2
+    assert load_checkpoint(tmp_path / "checkpoint.pt")["iteration"] == 3
     # export: TorchScript always; ONNX only with the onnx package
     written = export_cli([str(tmp_path), f"output_dir={tmp_path / 'export'}"])
     policy = torch.jit.load(written["torchscript"])

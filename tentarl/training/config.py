@@ -29,6 +29,8 @@ __all__ = [
     "recipe_config",
     "frames_ndim",
     "check_compatible",
+    "RESUME_MAY_CHANGE",
+    "resume_conflicts",
 ]
 
 
@@ -374,6 +376,55 @@ class TrainConfig:
     def to_dict(self) -> dict:
         """Plain data (the resolved config written next to the logs and into checkpoints)."""
         return to_plain(self)
+
+
+#: Settings a resumed run may change: where and how it runs, how long, how it logs, and the
+#: labels (``recipe_name``, ``protocol_name``, ``ppo.name``). Every other setting must equal the
+#: checkpoint's, or the run would go on as a different experiment under the same folder.
+RESUME_MAY_CHANGE: frozenset[str] = frozenset({
+    "recipe_name", "protocol_name", "ppo.name", "ppo.num_workers", "total_frames", "device", "env_device",
+    "backend", "sync_free", "collector", "ray_address", "threads", "update_threads", "start_method",
+    "output_dir", "log_interval", "logger", "checkpoint_interval", "progress", "resume", "time_limit_minutes",
+})
+
+
+def _plain(value: object) -> object:
+    return [_plain(v) for v in value] if isinstance(value, (list, tuple)) else value
+
+
+def _shown(value: object) -> str:
+    return "{...}" if isinstance(value, dict) else repr(value)
+
+
+def resume_conflicts(saved: dict, current: dict) -> list[str]:
+    """The settings of ``current`` that differ from a checkpoint's ``saved`` config, as ``key: saved -> current``.
+
+    Both are :meth:`TrainConfig.to_dict` data. Keys in :data:`RESUME_MAY_CHANGE` (or below one)
+    and keys only one side has (a setting added or removed by another tentarl version) are not
+    compared; a section set on one side and ``None`` on the other (``curriculum.worlds``) is.
+
+    Examples:
+        >>> from tentarl.training.config import TrainConfig, resume_conflicts
+        >>> saved = TrainConfig(recipe_name="laser_fc").to_dict()
+        >>> resume_conflicts(saved, TrainConfig(recipe_name="laser_fc", total_frames=10**6).to_dict())
+        []
+        >>> resume_conflicts(saved, TrainConfig(recipe_name="laser_fc", seed=3).to_dict())
+        ['seed: 0 -> 3']
+    """
+    out: list[str] = []
+
+    def walk(old: object, new: object, key: str) -> None:
+        if any(key == k or key.startswith(k + ".") for k in RESUME_MAY_CHANGE):
+            return
+        if isinstance(old, dict) and isinstance(new, dict):
+            for k in new:
+                if k in old:
+                    walk(old[k], new[k], f"{key}.{k}" if key else str(k))
+        elif _plain(old) != _plain(new):
+            out.append(f"{key}: {_shown(old)} -> {_shown(new)}")
+
+    walk(saved, current, "")
+    return out
 
 
 def compose_config(overrides: Sequence[str] = ()):

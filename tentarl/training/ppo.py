@@ -24,7 +24,8 @@ from torchrl.objectives.value import GAE
 
 from tentarl.models import PolicySpec, build_actor_critic
 from tentarl.training.checkpoint import CHECKPOINT_NAME, load_checkpoint, save_checkpoint
-from tentarl.training.config import TrainConfig
+from tentarl.config import ConfigError
+from tentarl.training.config import TrainConfig, resume_conflicts
 from tentarl.training.curriculum import make_curriculum
 from tentarl.training.logging import ProgressBar, RunLogger
 from tentarl.training.stats import episode_stats
@@ -126,6 +127,14 @@ class PPOTrainer:
         ckpt_path = os.path.join(self.output_dir, CHECKPOINT_NAME)
         state = load_checkpoint(ckpt_path) if (config.resume and os.path.isfile(ckpt_path)) else None
         if state is not None:
+            conflicts = resume_conflicts(state.get("config", {}), config.to_dict())
+            if conflicts:
+                raise ConfigError(
+                    f"{ckpt_path!r} holds a run of recipe {state['config'].get('recipe_name')!r} with other settings "
+                    f"than these ({'; '.join(conflicts)}): "
+                    "resuming would continue it as a different experiment. Resume it with its own settings "
+                    f"(its config.yaml), train into another output_dir, or pass resume=false to start over there"
+                )
             self.curriculum.load_state_dict(state["curriculum"])
         # the networks need the specs: build one small env of the current stage
         probe = make_training_env(config, self.curriculum.worlds(num_envs=1, rng=random.Random(config.seed))[0],
