@@ -76,6 +76,16 @@ def test_resume_from_checkpoint_and_export(tmp_path):
     torch.testing.assert_close(logits, expected, rtol=1e-5, atol=1e-5)
     assert torch.equal(action, expected.argmax(-1)) and logits.shape == (3, 105)
     assert ("onnx" in written) or ("onnx_skipped" in written)
+    # resume=false starts over, moving the previous run aside instead of overwriting it
+    fresh = train(load_config(["recipe=laser_fc", "total_frames=16", "resume=false", "seed=1", *TINY]),
+                  output_dir=tmp_path)
+    assert not fresh["resumed"] and fresh["frames"] == 16
+    previous = fresh["previous_run"]
+    assert os.path.dirname(previous) == str(tmp_path / "previous")
+    assert load_checkpoint(os.path.join(previous, "checkpoint.pt"))["iteration"] == 3
+    assert [int(r["iteration"]) for r in _rows(previous)] == [1, 2, 3]
+    assert [int(r["iteration"]) for r in _rows(tmp_path)] == [1]
+    assert load_checkpoint(tmp_path / "checkpoint.pt")["config"]["seed"] == 1
 
 
 @pytest.mark.parametrize(

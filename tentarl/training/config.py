@@ -260,7 +260,9 @@ class TrainConfig:
             (:mod:`tentarl.training.logging`).
         checkpoint_interval: iterations between checkpoints (and one at the end).
         progress: progress bar on stderr.
-        resume: resume from ``<output_dir>/checkpoint.pt`` when it exists.
+        resume: resume from ``<output_dir>/checkpoint.pt`` when it exists (only
+            :data:`RESUME_MAY_CHANGE` settings may differ from the checkpoint's); ``false``: start
+            over, moving a previous run's files to ``<output_dir>/previous/<UTC time>/``.
         time_limit_minutes: stop (and checkpoint) after this much training time in this process.
 
     Examples:

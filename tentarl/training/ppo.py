@@ -28,6 +28,7 @@ from tentarl.config import ConfigError
 from tentarl.training.config import TrainConfig, resume_conflicts
 from tentarl.training.curriculum import make_curriculum
 from tentarl.training.logging import ProgressBar, RunLogger
+from tentarl.training.run_folder import set_aside_previous_run
 from tentarl.training.stats import episode_stats
 from tentarl.transforms import FRAMES_KEY, VECTOR_KEYS
 
@@ -95,7 +96,11 @@ class PPOTrainer:
     Args:
         config: the validated training config.
         output_dir: run folder (config.yaml, log.csv, tensorboard/, checkpoint.pt). An existing
-            checkpoint there is resumed when ``config.resume`` is true.
+            checkpoint there is resumed when ``config.resume`` is true (and refused, naming the
+            settings, when it was written with other settings than ``config``'s:
+            :func:`~tentarl.training.config.resume_conflicts`); with ``resume`` false a previous
+            run's files are moved to ``previous/<UTC time>/`` there
+            (:func:`~tentarl.training.run_folder.set_aside_previous_run`) before the new run starts.
 
     Examples:
         >>> from tentarl.training import PPOTrainer, load_config
@@ -113,6 +118,8 @@ class PPOTrainer:
         self.config = config
         self.output_dir = os.fspath(output_dir)
         os.makedirs(self.output_dir, exist_ok=True)
+        #: where a previous run of this folder went (``resume=false``), else ``None``
+        self.previous_run = None if config.resume else set_aside_previous_run(self.output_dir)
         if config.threads is not None:
             torch.set_num_threads(config.threads)
         if config.use_multi_collector:
@@ -133,7 +140,8 @@ class PPOTrainer:
                     f"{ckpt_path!r} holds a run of recipe {state['config'].get('recipe_name')!r} with other settings "
                     f"than these ({'; '.join(conflicts)}): "
                     "resuming would continue it as a different experiment. Resume it with its own settings "
-                    f"(its config.yaml), train into another output_dir, or pass resume=false to start over there"
+                    f"(its config.yaml), train into another output_dir, or pass resume=false to start over there "
+                    "(the previous run is moved to previous/<UTC time>/ in that folder)"
                 )
             self.curriculum.load_state_dict(state["curriculum"])
         # the networks need the specs: build one small env of the current stage
@@ -348,6 +356,7 @@ class PPOTrainer:
             "curriculum": self.curriculum.history,
             "last": last,
             "resumed": self.resumed,
+            "previous_run": self.previous_run,
             "output_dir": self.output_dir,
         }
 
