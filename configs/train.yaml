@@ -32,7 +32,9 @@ hydra:
       $APP_CONFIG_GROUPS
       Common overrides: total_frames=N seed=N device=cpu|cuda ppo.num_envs=N
         ppo.num_workers=N output_dir=PATH (default runs/<recipe>-<protocol or ppo set>-seed<seed>; an
-        existing run folder resumes) resume=false progress=false threads=N env.<field>=value
+        existing run folder resumes, if its settings are these but for total_frames, devices, threads
+        and logging) resume=false (start over; the old run moves to previous/<UTC time>/)
+        progress=false threads=N env.<field>=value
       Sweeps: tentarl-train -m seed=0,1,2 ...   Resolved config: --cfg job
 
       Defaults of this command line (tentarl.training.TrainConfig):
