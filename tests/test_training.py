@@ -48,7 +48,8 @@ def test_resume_from_checkpoint_and_export(tmp_path):
     after = load_checkpoint(tmp_path / "checkpoint.pt")
     assert after["iteration"] == 3
     assert any(not torch.equal(before[k], after["policy"][k]) for k in before)
-    # a run folder of another network refuses to resume, naming the recipe
+    # a run folder of another network refuses to resume (its observation and model settings
+    # differ), naming the recipe
     with pytest.raises(ValueError, match="laser_fc"):
         train(load_config(["recipe=laser_1dcnn_fc", "total_frames=64", *TINY]), output_dir=tmp_path)
     # so does the same network with another learning problem, naming each changed setting; the

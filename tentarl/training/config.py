@@ -390,10 +390,6 @@ RESUME_MAY_CHANGE: frozenset[str] = frozenset({
 })
 
 
-def _plain(value: object) -> object:
-    return [_plain(v) for v in value] if isinstance(value, (list, tuple)) else value
-
-
 def _shown(value: object) -> str:
     return "{...}" if isinstance(value, dict) else repr(value)
 
@@ -422,7 +418,7 @@ def resume_conflicts(saved: dict, current: dict) -> list[str]:
             for k in new:
                 if k in old:
                     walk(old[k], new[k], f"{key}.{k}" if key else str(k))
-        elif _plain(old) != _plain(new):
+        elif old != new:
             out.append(f"{key}: {_shown(old)} -> {_shown(new)}")
 
     walk(saved, current, "")

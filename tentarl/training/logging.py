@@ -31,6 +31,8 @@ import sys
 from collections.abc import Mapping
 from typing import Any, TextIO
 
+from tentarl.training.run_folder import LOG_NAME, LOGGER_FOLDERS
+
 __all__ = ["RunLogger", "ProgressBar", "LOGGERS", "LoggerUnavailableError", "check_logger", "make_torchrl_logger"]
 
 #: ``logger=`` values and the package each needs (with the extra that installs it)
@@ -95,15 +97,15 @@ def make_torchrl_logger(name: str, folder: str | os.PathLike, *, exp_name: str):
     if name == "tensorboard":
         from torchrl.record.loggers import TensorboardLogger
 
-        return TensorboardLogger(exp_name, log_dir=os.path.join(folder, "tensorboard"))
+        return TensorboardLogger(exp_name, log_dir=os.path.join(folder, LOGGER_FOLDERS["tensorboard"]))
     if name == "csv":
         from torchrl.record.loggers import CSVLogger
 
-        return CSVLogger(exp_name, log_dir=os.path.join(folder, "csv"))
+        return CSVLogger(exp_name, log_dir=os.path.join(folder, LOGGER_FOLDERS["csv"]))
     if name == "wandb":
         from torchrl.record.loggers import WandbLogger
 
-        save_dir = os.path.join(folder, "wandb")
+        save_dir = os.path.join(folder, LOGGER_FOLDERS["wandb"])
         os.makedirs(save_dir, exist_ok=True)
         offline = os.environ.get("WANDB_MODE", "offline") != "online"
         return WandbLogger(exp_name, offline=offline, save_dir=save_dir, project="tentarl")
@@ -114,7 +116,7 @@ def make_torchrl_logger(name: str, folder: str | os.PathLike, *, exp_name: str):
         # MLflow 3 refuses its file store unless asked for it; a local file store is the
         # offline mode (no server, no database package).
         os.environ.setdefault("MLFLOW_ALLOW_FILE_STORE", "true")
-        uri = "file://" + os.path.join(folder, "mlruns")
+        uri = "file://" + os.path.join(folder, LOGGER_FOLDERS["mlflow"])
     return MLFlowLogger(exp_name, tracking_uri=uri)
 
 
@@ -150,7 +152,7 @@ class RunLogger:
                  step_key: str = "frames") -> None:
         self.folder = os.fspath(folder)
         os.makedirs(self.folder, exist_ok=True)
-        self.path = os.path.join(self.folder, "log.csv")
+        self.path = os.path.join(self.folder, LOG_NAME)
         self.step_key = step_key
         self.logger_name = check_logger(logger)
         self._fields: list[str] | None = None

@@ -12,6 +12,8 @@ import math
 import os
 from collections.abc import Sequence
 
+from tentarl.training.run_folder import LOG_NAME
+
 __all__ = ["read_log", "plot_runs"]
 
 
@@ -25,7 +27,7 @@ def read_log(run_dir: str | os.PathLike) -> dict[str, list]:
         >>> read_log(d)
         {'frames': [10.0], 'map': ['t0s']}
     """
-    path = os.path.join(os.fspath(run_dir), "log.csv")
+    path = os.path.join(os.fspath(run_dir), LOG_NAME)
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
     cols: dict[str, list] = {k: [] for k in (rows[0] if rows else [])}

@@ -28,7 +28,7 @@ from tentarl.config import ConfigError
 from tentarl.training.config import TrainConfig, resume_conflicts
 from tentarl.training.curriculum import make_curriculum
 from tentarl.training.logging import ProgressBar, RunLogger
-from tentarl.training.run_folder import set_aside_previous_run
+from tentarl.training.run_folder import CONFIG_NAME, set_aside_previous_run
 from tentarl.training.stats import episode_stats
 from tentarl.transforms import FRAMES_KEY, VECTOR_KEYS
 
@@ -134,10 +134,11 @@ class PPOTrainer:
         ckpt_path = os.path.join(self.output_dir, CHECKPOINT_NAME)
         state = load_checkpoint(ckpt_path) if (config.resume and os.path.isfile(ckpt_path)) else None
         if state is not None:
-            conflicts = resume_conflicts(state.get("config", {}), config.to_dict())
+            saved = state.get("config", {})
+            conflicts = resume_conflicts(saved, config.to_dict())
             if conflicts:
                 raise ConfigError(
-                    f"{ckpt_path!r} holds a run of recipe {state['config'].get('recipe_name')!r} with other settings "
+                    f"{ckpt_path!r} holds a run of recipe {saved.get('recipe_name')!r} with other settings "
                     f"than these ({'; '.join(conflicts)}): "
                     "resuming would continue it as a different experiment. Resume it with its own settings "
                     f"(its config.yaml), train into another output_dir, or pass resume=false to start over there "
@@ -215,7 +216,7 @@ class PPOTrainer:
     def _write_config(self) -> None:
         import yaml
 
-        path = os.path.join(self.output_dir, "config.yaml")
+        path = os.path.join(self.output_dir, CONFIG_NAME)
         tmp = path + ".tmp"
         with open(tmp, "w") as f:
             yaml.safe_dump(self.config.to_dict(), f, sort_keys=False)

@@ -11,10 +11,18 @@ from __future__ import annotations
 import os
 import time
 
-__all__ = ["RUN_OUTPUTS", "set_aside_previous_run"]
+from tentarl.training.checkpoint import CHECKPOINT_NAME
 
+__all__ = ["CONFIG_NAME", "LOG_NAME", "LOGGER_FOLDERS", "RUN_OUTPUTS", "set_aside_previous_run"]
+
+#: The resolved config of the run (YAML).
+CONFIG_NAME = "config.yaml"
+#: The scalars of every logged iteration (CSV).
+LOG_NAME = "log.csv"
+#: The folder each ``logger=`` option writes into (``none`` writes none).
+LOGGER_FOLDERS: dict[str, str] = {"tensorboard": "tensorboard", "csv": "csv", "wandb": "wandb", "mlflow": "mlruns"}
 #: What a training run writes into its folder (files and the loggers' folders).
-RUN_OUTPUTS: tuple[str, ...] = ("checkpoint.pt", "config.yaml", "log.csv", "tensorboard", "csv", "wandb", "mlruns")
+RUN_OUTPUTS: tuple[str, ...] = (CHECKPOINT_NAME, CONFIG_NAME, LOG_NAME, *LOGGER_FOLDERS.values())
 
 
 def set_aside_previous_run(folder: str | os.PathLike) -> str | None:
