@@ -110,12 +110,95 @@ def test_bad_overrides_fail_at_start_naming_them(overrides, match, capsys):
     assert "error" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("sig", ["SIGTERM", "SIGINT"])
+def test_a_signalled_run_writes_its_checkpoint_and_resumes(sig, tmp_path):
+    # A preempted run (SIGTERM from a scheduler or kill; SIGINT is Ctrl-C; both to the whole
+    # process group, its two collector workers too) ends after the iteration in progress: no
+    # periodic checkpoint here (interval 1,000), so the one on disk is written on the way out, at
+    # the last logged row. The exit code is 128 + the signal; the same command then resumes it.
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    args = [sys.executable, "-c", "from tentarl.training.cli import train_main; train_main()",
+            "recipe=laser_fc", "total_frames=10000000", *TINY, "ppo.num_envs=4", "ppo.frames_per_batch=32",
+            "ppo.num_workers=2", "checkpoint_interval=1000", "logger=csv", f"output_dir={tmp_path}"]
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 240
+        while len(_rows(tmp_path) if os.path.isfile(tmp_path / "log.csv") else []) < 2:
+            assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+            time.sleep(0.2)
+        os.killpg(proc.pid, getattr(signal, sig))
+        _, err = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == 128 + getattr(signal, sig), err
+    state = load_checkpoint(tmp_path / "checkpoint.pt")
+    rows = _rows(tmp_path)
+    assert state["frames"] == int(rows[-1]["frames"]) >= 32
+    assert f"stopped by {sig} at {state['frames']:,} frames" in err and "the same command resumes it" in err
+    resumed = train(load_config(["recipe=laser_fc", f"total_frames={state['frames'] + 32}", *TINY,
+                                 "ppo.num_envs=4", "ppo.frames_per_batch=32", "ppo.num_workers=2"]),
+                    output_dir=tmp_path)
+    assert resumed["resumed"] and resumed["frames"] == state["frames"] + 32
+
+
+def test_a_keyboard_interrupt_keeps_the_last_iteration(tmp_path, monkeypatch):
+    # Ctrl-C in the middle of an update (a second Ctrl-C under tentarl-train; the first one under
+    # train()): the checkpoint holds the iterations before it, and the error says where.
+    from tentarl.training import PPOTrainer, TrainingInterrupted
+
+    update = PPOTrainer.update
+
+    def interrupted_third_update(self, batch):
+        if self.iteration == 2:
+            raise KeyboardInterrupt
+        return update(self, batch)
+
+    monkeypatch.setattr(PPOTrainer, "update", interrupted_third_update)
+    with pytest.raises(TrainingInterrupted, match="interrupted at 32 frames") as info:
+        train(load_config(["recipe=laser_fc", "total_frames=160", *TINY, "checkpoint_interval=1000"]),
+              output_dir=tmp_path)
+    assert isinstance(info.value, KeyboardInterrupt) and info.value.output_dir == str(tmp_path)
+    assert load_checkpoint(tmp_path / "checkpoint.pt")["frames"] == 32
+
+
 def test_two_collector_processes(tmp_path):
     cfg = load_config(["recipe=laser_fc", "total_frames=64", *TINY, "ppo.num_envs=4", "ppo.frames_per_batch=32",
                        "ppo.num_workers=2"])
     assert cfg.use_multi_collector
     summary = train(cfg, output_dir=tmp_path)
     assert summary["frames"] == 64 and len(_rows(tmp_path)) == 2
+
+
+def test_collector_processes_act_with_the_weights_of_the_last_update(tmp_path):
+    # Each batch must come from the policy as it is after the previous update: the workers'
+    # log-probabilities of their own actions equal the trainer's actor's on the same inputs.
+    # A worker left with the weights of before the update (a stale private copy) fails it.
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    from tentarl.training import PPOTrainer
+
+    cfg = load_config(["recipe=laser_fc", *TINY, "ppo.num_envs=4", "ppo.frames_per_batch=32",
+                       "ppo.num_workers=2", "ppo.lr=1e-2"])
+    trainer = PPOTrainer(cfg, output_dir=tmp_path)
+    collector = trainer.make_collector("t0s")
+    before = [p.detach().clone() for p in trainer.actor.parameters()]
+    try:
+        for iteration, batch in enumerate(collector):
+            with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):
+                log_prob = trainer.actor.get_dist(batch.clone()).log_prob(batch["action"])
+            torch.testing.assert_close(log_prob, batch["action_log_prob"], rtol=1e-4, atol=1e-4)
+            if iteration == 2:
+                break
+            trainer.update(batch)
+            collector.update_policy_weights_()
+    finally:
+        collector.shutdown()
+    moved = max(float((a.detach() - b).abs().max()) for a, b in zip(trainer.actor.parameters(), before))
+    assert moved > 1e-4  # the updates changed the weights, so a stale worker would be seen
 
 
 def test_curriculum_moves_to_the_next_map(tmp_path):

@@ -18,7 +18,7 @@ from tentarl.training.config import (
 )
 from tentarl.training.curriculum import Curriculum
 from tentarl.training.logging import LOGGERS, ProgressBar, RunLogger, check_logger
-from tentarl.training.ppo import PPOTrainer, make_training_env, train
+from tentarl.training.ppo import PPOTrainer, TrainingInterrupted, make_training_env, train
 from tentarl.training.stats import episode_stats
 
 __all__ = [
@@ -38,6 +38,7 @@ __all__ = [
     "LOGGERS",
     "check_logger",
     "PPOTrainer",
+    "TrainingInterrupted",
     "episode_stats",
     "make_training_env",
     "train",

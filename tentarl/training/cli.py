@@ -9,12 +9,17 @@
     tentarl-export pretrained:tentabot_fc                    # -> ./export/tentabot_fc/
 
 The configs are read from the installed package (``pkg://tentarl.configs``), so this works
-after a regular ``pip install``; bad input exits with code 2 and a message naming it.
+after a regular ``pip install``; bad input exits with code 2 and a message naming it. Ctrl-C
+or SIGTERM stops a training run after writing its checkpoint (exit code 130 or 143); the same
+command resumes it.
 """
 
 from __future__ import annotations
 
 import json
+import signal
+import sys
+import threading
 from collections.abc import Sequence
 from typing import Any
 
@@ -23,10 +28,39 @@ __all__ = ["train", "export"]
 
 def _train_task(cfg: Any) -> dict[str, Any]:
     from tentarl.training.logging import check_logger
+    from tentarl.training.ppo import TrainingInterrupted
     from tentarl.training.ppo import train as run
 
     check_logger(cfg.logger)  # a LoggerUnavailableError (ValueError) exits 2
-    summary = run(cfg)
+    # Ctrl-C or SIGTERM (a cluster's preemption notice, `kill`) ends the run after the iteration
+    # in progress, with its checkpoint; a second Ctrl-C at once, with the last iteration's. The
+    # exit code is then 128 + the signal's number (130, 143), and the same command resumes.
+    stop = threading.Event()
+    received: list[int] = []
+
+    def on_signal(signum: int, frame: Any) -> None:
+        if received and signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        received.append(signum)
+        stop.set()
+        print(f"tentarl-train: {signal.Signals(signum).name}: stopping after this iteration"
+              " (Ctrl-C again: now)", file=sys.stderr)
+
+    handled = (signal.SIGINT, signal.SIGTERM)
+    main_thread = threading.current_thread() is threading.main_thread()  # signal.signal's condition
+    previous = {s: signal.signal(s, on_signal) for s in handled} if main_thread else {}
+    try:
+        summary = run(cfg, stop=stop)
+    except TrainingInterrupted as err:
+        print(f"tentarl-train: {err}; the same command resumes it", file=sys.stderr)
+        raise SystemExit(128 + signal.SIGINT) from None
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    if summary["stopped"]:
+        print(f"tentarl-train: stopped by {signal.Signals(received[0]).name} at {summary['frames']:,} "
+              f"frames; checkpoint in {summary['output_dir']!r}; the same command resumes it", file=sys.stderr)
+        raise SystemExit(128 + received[0])
     print(json.dumps({k: v for k, v in summary.items() if k != "last"}, default=str))
     return summary
 

@@ -10,8 +10,12 @@ check.
 from __future__ import annotations
 
 import functools
+import inspect
+import multiprocessing
 import os
 import random
+import signal
+import threading
 import time
 from typing import Any
 
@@ -62,6 +66,16 @@ def _env_factory(config: TrainConfig, map_name: str, num_envs: int, seed: int):
     return make_training_env(config, map_name, num_envs=num_envs, seed=seed)
 
 
+def _collector_worker_env_factory(config: TrainConfig, map_name: str, num_envs: int, seed: int):
+    # Ctrl-C or a SIGTERM to the whole process group (a cluster cancelling the job) must not
+    # kill the collector's workers in mid-batch: the trainer ends the run after the iteration
+    # and shuts them down. Only in a child process; the trainer's own process keeps its handlers.
+    if multiprocessing.parent_process() is not None:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    return make_training_env(config, map_name, num_envs=num_envs, seed=seed)
+
+
 #: What a forkserver imports once, before it forks the collector's workers.
 FORKSERVER_PRELOAD = ("torch", "torchrl.envs", "tentarl.envs", "tentarl.transforms", "tentarl.training.ppo")
 
@@ -90,6 +104,32 @@ def use_start_method(method: str) -> str:
     return method
 
 
+def worker_weight_schemes() -> dict | None:
+    """How the collector processes get the policy's weights: private copies, refreshed by
+    ``update_policy_weights_()``.
+
+    The trainer calls ``update_policy_weights_()`` after every update, so the workers need
+    no view of the optimizer's in-place steps. torchrl 0.15 says so with
+    ``SharedMemWeightSyncScheme(atomic=True)`` (its default from 0.16; without it every run
+    warns); torchrl 0.14 has no ``atomic`` and its default scheme is used. The two give the
+    same batches: ``MultiSyncCollector`` workers wait while the trainer updates.
+
+    Returns:
+        ``{"policy": scheme}`` for ``MultiSyncCollector(weight_sync_schemes=...)``, or ``None``
+        (torchrl's default) where the installed torchrl has no ``atomic`` option.
+
+    Example:
+        >>> schemes = worker_weight_schemes()
+        >>> schemes is None or sorted(schemes) == ["policy"]
+        True
+    """
+    from torchrl.weight_update import SharedMemWeightSyncScheme
+
+    if "atomic" not in inspect.signature(SharedMemWeightSyncScheme).parameters:
+        return None
+    return {"policy": SharedMemWeightSyncScheme(atomic=True)}
+
+
 class PPOTrainer:
     """One PPO run: networks, optimiser, curriculum, logs and checkpoints in ``output_dir``.
 
@@ -101,6 +141,9 @@ class PPOTrainer:
             :func:`~tentarl.training.config.resume_conflicts`); with ``resume`` false a previous
             run's files are moved to ``previous/<UTC time>/`` there
             (:func:`~tentarl.training.run_folder.set_aside_previous_run`) before the new run starts.
+        stop: an event that, once set (by a signal handler, another thread), ends the run after
+            the iteration in progress, with its checkpoint, as the time limit does; ``tentarl-train``
+            sets it on SIGTERM. Default: a fresh event, :attr:`stop`.
 
     Examples:
         >>> from tentarl.training import PPOTrainer, load_config
@@ -109,7 +152,10 @@ class PPOTrainer:
         >>> summary = PPOTrainer(cfg, output_dir="/tmp/tentarl-doc-run").run()  # doctest: +SKIP
     """
 
-    def __init__(self, config: TrainConfig, *, output_dir: str | os.PathLike) -> None:
+    def __init__(self, config: TrainConfig, *, output_dir: str | os.PathLike,
+                 stop: threading.Event | None = None) -> None:
+        #: set it to end the run after the current iteration (checkpoint written)
+        self.stop = stop if stop is not None else threading.Event()
         if config.collector == "ray":  # an address that does not answer fails here, before any work
             from tentarl.training.distributed import check_ray_address, import_ray
 
@@ -249,8 +295,9 @@ class PPOTrainer:
                                       num_gpus_per_worker=1.0 if cfg.env_device.startswith("cuda") else 0.0)
         if cfg.use_multi_collector:
             per = ppo.num_envs // ppo.num_workers
-            fns = [functools.partial(_env_factory, cfg, worlds(w, per), per, seed + 101 * w) for w in range(ppo.num_workers)]
-            collector = MultiSyncCollector(fns, self.actor, cat_results="stack", **common)
+            fns = [functools.partial(_collector_worker_env_factory, cfg, worlds(w, per), per, seed + 101 * w) for w in range(ppo.num_workers)]
+            collector = MultiSyncCollector(fns, self.actor, cat_results="stack",
+                                           weight_sync_schemes=worker_weight_schemes(), **common)
             # The workers sample the actions with their own torch RNG, which a spawned process
             # seeds from the OS: seed it (and re-seed their envs, one seed each) from the run's seed.
             collector.set_seed(seed)
@@ -310,7 +357,7 @@ class PPOTrainer:
         start_frames, start_time = self.frames, time.monotonic()
         last = {}
         try:
-            while self.frames < total and not self._out_of_time(start_time):
+            while self.frames < total and not self._should_stop(start_time):
                 if self.curriculum.should_advance():  # a run that stopped (or was resumed) at a stage's end
                     self.curriculum.advance()
                 map_name = self.curriculum.map_name
@@ -334,7 +381,7 @@ class PPOTrainer:
                         if self.iteration % cfg.checkpoint_interval == 0:
                             self.save()
                         t_iter = time.monotonic()
-                        if self.frames >= total or self._out_of_time(start_time):
+                        if self.frames >= total or self._should_stop(start_time):
                             break
                         if self.curriculum.should_advance():
                             self.curriculum.advance()
@@ -359,11 +406,12 @@ class PPOTrainer:
             "resumed": self.resumed,
             "previous_run": self.previous_run,
             "output_dir": self.output_dir,
+            "stopped": self.stop.is_set(),
         }
 
-    def _out_of_time(self, start_time: float) -> bool:
+    def _should_stop(self, start_time: float) -> bool:
         limit = self.config.time_limit_minutes
-        return limit is not None and time.monotonic() - start_time >= 60 * limit
+        return self.stop.is_set() or (limit is not None and time.monotonic() - start_time >= 60 * limit)
 
     def _log_row(self, stats, losses, frames, t0, t1, t2, map_name) -> dict[str, Any]:
         n_ep = stats["episodes"]
@@ -389,11 +437,41 @@ class PPOTrainer:
         return row
 
 
-def train(config: TrainConfig, *, output_dir: str | os.PathLike | None = None) -> dict[str, Any]:
-    """Runs (or resumes) one training run; see :class:`PPOTrainer`.
+def train(config: TrainConfig, *, output_dir: str | os.PathLike | None = None,
+          stop: threading.Event | None = None) -> dict[str, Any]:
+    """Runs (or resumes) one training run; see :class:`PPOTrainer` (``stop``: its ``stop`` event).
+
+    Raises:
+        TrainingInterrupted: on Ctrl-C (``KeyboardInterrupt``), after the checkpoint is written.
 
     Examples:
         >>> from tentarl.training import load_config, train
         >>> summary = train(load_config(["total_frames=2000"]), output_dir="/tmp/run")  # doctest: +SKIP
     """
-    return PPOTrainer(config, output_dir=output_dir or config.run_dir).run()
+    trainer = PPOTrainer(config, output_dir=output_dir or config.run_dir, stop=stop)
+    try:
+        return trainer.run()
+    except KeyboardInterrupt as err:  # run() saved the checkpoint on its way out
+        raise TrainingInterrupted(output_dir=trainer.output_dir, frames=trainer.frames) from err
+
+
+class TrainingInterrupted(KeyboardInterrupt):
+    """A run stopped by ``KeyboardInterrupt`` (Ctrl-C) after writing its checkpoint.
+
+    A ``KeyboardInterrupt``, so code that catches that still does; it adds where the run is
+    and how far it got, for the message that tells how to resume.
+
+    Attributes:
+        output_dir: The run folder (``checkpoint.pt`` in it holds ``frames`` frames).
+        frames: Frames trained when the run stopped.
+
+    Example:
+        >>> err = TrainingInterrupted(output_dir="runs/r", frames=4096)
+        >>> isinstance(err, KeyboardInterrupt), err.frames
+        (True, 4096)
+    """
+
+    def __init__(self, *, output_dir: str, frames: int) -> None:
+        super().__init__(f"training interrupted at {frames:,} frames; checkpoint in {output_dir!r}")
+        self.output_dir = output_dir
+        self.frames = frames
