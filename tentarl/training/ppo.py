@@ -143,7 +143,7 @@ class PPOTrainer:
             (:func:`~tentarl.training.run_folder.set_aside_previous_run`) before the new run starts.
         stop: an event that, once set (by a signal handler, another thread), ends the run after
             the iteration in progress, with its checkpoint, as the time limit does; ``tentarl-train``
-            sets it on SIGTERM. Default: a fresh event, :attr:`stop`.
+            sets it on Ctrl-C and SIGTERM. Default: a fresh event, :attr:`stop`.
 
     Examples:
         >>> from tentarl.training import PPOTrainer, load_config
@@ -295,7 +295,8 @@ class PPOTrainer:
                                       num_gpus_per_worker=1.0 if cfg.env_device.startswith("cuda") else 0.0)
         if cfg.use_multi_collector:
             per = ppo.num_envs // ppo.num_workers
-            fns = [functools.partial(_collector_worker_env_factory, cfg, worlds(w, per), per, seed + 101 * w) for w in range(ppo.num_workers)]
+            fns = [functools.partial(_collector_worker_env_factory, cfg, worlds(w, per), per, seed + 101 * w)
+                   for w in range(ppo.num_workers)]
             collector = MultiSyncCollector(fns, self.actor, cat_results="stack",
                                            weight_sync_schemes=worker_weight_schemes(), **common)
             # The workers sample the actions with their own torch RNG, which a spawned process
