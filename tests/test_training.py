@@ -133,7 +133,10 @@ def test_a_signalled_run_writes_its_checkpoint_and_resumes(sig, tmp_path):
         os.killpg(proc.pid, getattr(signal, sig))
         _, err = proc.communicate(timeout=120)
     finally:
-        proc.kill()
+        try:  # the trainer and its workers, if the test failed before they ended
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
     assert proc.returncode == 128 + getattr(signal, sig), err
     state = load_checkpoint(tmp_path / "checkpoint.pt")
     rows = _rows(tmp_path)

@@ -49,18 +49,21 @@ def _train_task(cfg: Any) -> dict[str, Any]:
     handled = (signal.SIGINT, signal.SIGTERM)
     main_thread = threading.current_thread() is threading.main_thread()  # signal.signal's condition
     previous = {s: signal.signal(s, on_signal) for s in handled} if main_thread else {}
+    def stopped(how: str, frames: int, output_dir: str, signum: int) -> SystemExit:
+        print(f"tentarl-train: {how} at {frames:,} frames; checkpoint in {output_dir!r}; the same "
+              "command resumes it", file=sys.stderr)
+        return SystemExit(128 + signum)
+
     try:
         summary = run(cfg, stop=stop)
     except TrainingInterrupted as err:
-        print(f"tentarl-train: {err}; the same command resumes it", file=sys.stderr)
-        raise SystemExit(128 + signal.SIGINT) from None
+        raise stopped("interrupted", err.frames, err.output_dir, signal.SIGINT) from None
     finally:
         for s, handler in previous.items():
             signal.signal(s, handler)
     if summary["stopped"]:
-        print(f"tentarl-train: stopped by {signal.Signals(received[0]).name} at {summary['frames']:,} "
-              f"frames; checkpoint in {summary['output_dir']!r}; the same command resumes it", file=sys.stderr)
-        raise SystemExit(128 + received[0])
+        signum = received[0]
+        raise stopped(f"stopped by {signal.Signals(signum).name}", summary["frames"], summary["output_dir"], signum)
     print(json.dumps({k: v for k, v in summary.items() if k != "last"}, default=str))
     return summary
 

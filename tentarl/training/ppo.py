@@ -73,7 +73,7 @@ def _collector_worker_env_factory(config: TrainConfig, map_name: str, num_envs: 
     if multiprocessing.parent_process() is not None:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    return make_training_env(config, map_name, num_envs=num_envs, seed=seed)
+    return _env_factory(config, map_name, num_envs, seed)
 
 
 #: What a forkserver imports once, before it forks the collector's workers.
@@ -407,7 +407,8 @@ class PPOTrainer:
             "resumed": self.resumed,
             "previous_run": self.previous_run,
             "output_dir": self.output_dir,
-            "stopped": self.stop.is_set(),
+            # asked to stop and ended before total_frames (a stop set in the last iteration is not one)
+            "stopped": self.stop.is_set() and self.frames < total,
         }
 
     def _should_stop(self, start_time: float) -> bool:
