@@ -22,8 +22,9 @@ from tentarl.training.pretrained import list_pretrained
 
 #: the seven recipes, and the earlier policies kept beside their world-trained successors
 SHIPPED = ["laser_1dcnn_fc", "laser_1dcnn_fc_t0s", "laser_fc", "laser_fc_t0s", "laser_image_2dcnn_fc",
-           "laser_image_2dcnn_fc_t0s", "laser_rings_2dcnn_fc", "tentabot_1dcnn_fc", "tentabot_1dcnn_fc_paper_maps",
-           "tentabot_2dcnn_fc", "tentabot_2dcnn_fc_t0s", "tentabot_fc", "tentabot_fc_paper_maps"]
+           "laser_image_2dcnn_fc_t0s", "laser_rings_2dcnn_fc", "laser_rings_2dcnn_fc_t0s", "tentabot_1dcnn_fc",
+           "tentabot_1dcnn_fc_paper_maps", "tentabot_2dcnn_fc", "tentabot_2dcnn_fc_t0s", "tentabot_fc",
+           "tentabot_fc_paper_maps"]
 HAS_ORT = importlib.util.find_spec("onnxruntime") is not None and importlib.util.find_spec("onnx") is not None
 
 
