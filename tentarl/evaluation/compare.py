@@ -101,16 +101,19 @@ def plot(table: Mapping[str, Any], path: str | Path) -> Path:
     fams, policies = table["families"], table["policies"]
     x = np.arange(len(fams))
     width = 0.8 / len(policies)
-    fig, ax = plt.subplots(figsize=(min(14.0, max(6.0, 2.0 + 0.25 * len(fams) * len(policies))), 4.2))
+    fig, ax = plt.subplots(figsize=(min(16.0, max(7.0, 4.0 + 0.25 * len(fams) * len(policies))), 4.2))
+    # the default cycle repeats after 10 colours: beyond that each policy gets its own from tab20
+    colors = plt.get_cmap("tab10" if len(policies) <= 10 else "tab20").colors
     for k, p in enumerate(policies):
         c = [table["cells"][p][f] for f in fams]
         iqm = np.array([r["iqm"] for r in c])
         err = np.clip(np.array([[r["iqm"] - r["iqm_lo"] for r in c], [r["iqm_hi"] - r["iqm"] for r in c]]), 0, None)
-        ax.bar(x + (k - (len(policies) - 1) / 2) * width, iqm, width, yerr=err, capsize=2, label=p)
+        ax.bar(x + (k - (len(policies) - 1) / 2) * width, iqm, width, yerr=err, capsize=2, label=p,
+               color=colors[k % len(colors)])
     ax.set_xticks(x, fams)
     ax.set_ylabel(f"{table['metric']} (IQM, 95% CI)")
-    ax.set_ylim(0, 1.25)  # room for the legend above the bars
-    ax.legend(fontsize=8, ncol=min(3, len(policies)), loc="upper center")
+    ax.set_ylim(0, 1.05)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # beside the bars, never over them
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=120)
