@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import os
 
@@ -133,10 +134,8 @@ def test_a_signalled_run_writes_its_checkpoint_and_resumes(sig, tmp_path):
         os.killpg(proc.pid, getattr(signal, sig))
         _, err = proc.communicate(timeout=120)
     finally:
-        try:  # the trainer and its workers, if the test failed before they ended
+        with contextlib.suppress(ProcessLookupError):  # the trainer and its workers, if the test failed early
             os.killpg(proc.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
     assert proc.returncode == 128 + getattr(signal, sig), err
     state = load_checkpoint(tmp_path / "checkpoint.pt")
     rows = _rows(tmp_path)

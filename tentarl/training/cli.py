@@ -49,6 +49,7 @@ def _train_task(cfg: Any) -> dict[str, Any]:
     handled = (signal.SIGINT, signal.SIGTERM)
     main_thread = threading.current_thread() is threading.main_thread()  # signal.signal's condition
     previous = {s: signal.signal(s, on_signal) for s in handled} if main_thread else {}
+
     def stopped(how: str, frames: int, output_dir: str, signum: int) -> SystemExit:
         print(f"tentarl-train: {how} at {frames:,} frames; checkpoint in {output_dir!r}; the same "
               "command resumes it", file=sys.stderr)
