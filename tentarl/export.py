@@ -29,6 +29,7 @@ from typing import Any
 import torch
 from torch import nn
 
+from tentarl.files import atomic_write
 from tentarl.models import PolicyNet
 from tentarl.training.checkpoint import CHECKPOINT_NAME, CheckpointError, load_checkpoint
 
@@ -172,9 +173,7 @@ def export_policy(
     with torch.no_grad():
         scripted = torch.jit.trace(module, example)
     ts_path = os.path.join(out, "policy.pt")
-    tmp = ts_path + ".tmp"
-    scripted.save(tmp)
-    os.replace(tmp, ts_path)
+    atomic_write(ts_path, lambda f: torch.jit.save(scripted, f))
     written["torchscript"] = ts_path
     want_onnx = onnx_available() if onnx is None else onnx
     if want_onnx:

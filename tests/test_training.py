@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import json
 import os
 
 import pytest
@@ -46,6 +47,10 @@ def test_resume_from_checkpoint_and_export(tmp_path):
     second = train(load_config(["recipe=laser_fc", "total_frames=48", *TINY]), output_dir=tmp_path)
     assert second["resumed"] and second["frames"] == 48
     assert [int(r["iteration"]) for r in _rows(tmp_path)] == [1, 2, 3]
+    # the run folder keeps the summary of the run's last end, the one train() returned
+    written = json.loads((tmp_path / "summary.json").read_text())
+    assert written["resumed"] and written["frames"] == 48 and written["last"]["iteration"] == 3
+    assert written["output_dir"] == second["output_dir"] and written["stopped"] is False
     after = load_checkpoint(tmp_path / "checkpoint.pt")
     assert after["iteration"] == 3
     assert any(not torch.equal(before[k], after["policy"][k]) for k in before)
@@ -86,7 +91,9 @@ def test_resume_from_checkpoint_and_export(tmp_path):
     assert os.path.dirname(previous) == str(tmp_path / "previous")
     assert load_checkpoint(os.path.join(previous, "checkpoint.pt"))["iteration"] == 3
     assert [int(r["iteration"]) for r in _rows(previous)] == [1, 2, 3]
+    assert json.loads(open(os.path.join(previous, "summary.json")).read())["frames"] == 48
     assert [int(r["iteration"]) for r in _rows(tmp_path)] == [1]
+    assert json.loads((tmp_path / "summary.json").read_text())["frames"] == 16
     assert load_checkpoint(tmp_path / "checkpoint.pt")["config"]["seed"] == 1
 
 
@@ -141,6 +148,8 @@ def test_a_signalled_run_writes_its_checkpoint_and_resumes(sig, tmp_path):
     rows = _rows(tmp_path)
     assert state["frames"] == int(rows[-1]["frames"]) >= 32
     assert f"stopped by {sig} at {state['frames']:,} frames" in err and "the same command resumes it" in err
+    stopped = json.loads((tmp_path / "summary.json").read_text())
+    assert stopped["stopped"] is True and stopped["frames"] == state["frames"]
     resumed = train(load_config(["recipe=laser_fc", f"total_frames={state['frames'] + 32}", *TINY,
                                  "ppo.num_envs=4", "ppo.frames_per_batch=32", "ppo.num_workers=2"]),
                     output_dir=tmp_path)

@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from tentarl.evaluation.metrics import EpisodeLog
+from tentarl.files import atomic_write_json
 
 __all__ = ["COLUMNS", "format_table", "markdown_table", "write_csv", "read_csv", "write_json", "plot_rates",
            "plot_episodes", "plot_episode_grid", "load_episode_logs", "main"]
@@ -175,21 +176,8 @@ def load_episode_logs(path: str | Path) -> dict[str, list[EpisodeLog]]:
 
 
 def write_json(data: Any, path: str | Path) -> Path:
-    """Writes ``data`` as JSON (NaN and inf as null); returns the path."""
-
-    def clean(x):
-        if isinstance(x, float) and not math.isfinite(x):
-            return None
-        if isinstance(x, Mapping):
-            return {k: clean(v) for k, v in x.items()}
-        if isinstance(x, (list, tuple)):
-            return [clean(v) for v in x]
-        return x
-
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(clean(data), indent=1))
-    return path
+    """Writes ``data`` as JSON (NaN and inf as null), atomically; returns the path."""
+    return atomic_write_json(data, path)
 
 
 def plot_rates(rows: Sequence[Mapping[str, Any]], path: str | Path, *, title: str | None = None) -> Path:

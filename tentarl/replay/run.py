@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import json
+import io
 import math
 import os
 from collections.abc import Sequence
@@ -20,6 +20,7 @@ from typing import Any
 
 import torch
 
+from tentarl.files import atomic_write, atomic_write_json
 from tentarl.replay.bag import BagError, RecordedScans, read_bag
 
 __all__ = ["replay", "ReplayResult", "check_goal"]
@@ -161,14 +162,13 @@ def replay(
     out = os.fspath(output_dir)
     os.makedirs(out, exist_ok=True)
     files = {"actions_csv": os.path.join(out, "actions.csv"), "summary": os.path.join(out, "summary.json")}
-    tmp = files["actions_csv"] + ".tmp"
-    with open(tmp, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["time", "stamp", "action", "v", "w", *(f"H_{k}" for k in range(H.shape[1]))])
-        for t in range(len(actions)):
-            w.writerow([f"{times[t]:.6f}", f"{float(scans.stamps[t]):.9f}", actions[t],
-                        f"{float(vel[t, 0]):.6g}", f"{float(vel[t, 1]):.6g}", *(f"{float(h):.6g}" for h in H[t])])
-    os.replace(tmp, files["actions_csv"])
+    text = io.StringIO(newline="")
+    w = csv.writer(text)
+    w.writerow(["time", "stamp", "action", "v", "w", *(f"H_{k}" for k in range(H.shape[1]))])
+    for t in range(len(actions)):
+        w.writerow([f"{times[t]:.6f}", f"{float(scans.stamps[t]):.9f}", actions[t],
+                    f"{float(vel[t, 0]):.6g}", f"{float(vel[t, 1]):.6g}", *(f"{float(h):.6g}" for h in H[t])])
+    atomic_write(files["actions_csv"], lambda f: f.write(text.getvalue().encode()))
     if plot:
         from tentarl.replay.plot import plot_replay
 
@@ -180,9 +180,7 @@ def replay(
         "scan_frame": scans.scan_frame, "recorded_beams": int(scans.ranges.shape[1]),
         "policy_beams": int(base.ranges.shape[1]), "notes": notes, "files": files,
     }
-    with open(files["summary"] + ".tmp", "w") as f:
-        json.dump(summary, f, indent=2)
-    os.replace(files["summary"] + ".tmp", files["summary"])
+    atomic_write_json(summary, files["summary"], indent=2)
     env.close()
     return ReplayResult(times=torch.tensor(times, dtype=torch.float64), actions=action_t, velocities=vel,
                         occupancy=H, files=files)

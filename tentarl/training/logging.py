@@ -25,12 +25,14 @@ from __future__ import annotations
 
 import csv
 import importlib.util
+import io
 import math
 import os
 import sys
 from collections.abc import Mapping
 from typing import Any, TextIO
 
+from tentarl.files import atomic_write
 from tentarl.training.run_folder import LOG_NAME, LOGGER_FOLDERS
 
 __all__ = ["RunLogger", "ProgressBar", "LOGGERS", "LoggerUnavailableError", "check_logger", "make_torchrl_logger"]
@@ -199,12 +201,11 @@ class RunLogger:
         with open(self.path, newline="") as f:
             rows = list(csv.DictReader(f))
         self._fields = [*self._fields, *new]
-        tmp = self.path + ".tmp"
-        with open(tmp, "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=self._fields)
-            w.writeheader()
-            w.writerows(rows)
-        os.replace(tmp, self.path)
+        text = io.StringIO(newline="")
+        w = csv.DictWriter(text, fieldnames=self._fields)
+        w.writeheader()
+        w.writerows(rows)
+        atomic_write(self.path, lambda f: f.write(text.getvalue().encode()))
 
     def close(self) -> None:
         """Flushes and closes the torchrl logger (TensorBoard writer, wandb or MLflow run)."""

@@ -26,13 +26,14 @@ from torchrl.envs import TransformedEnv
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
+from tentarl.files import atomic_write, atomic_write_json
 from tentarl.models import PolicySpec, build_actor_critic
 from tentarl.training.checkpoint import CHECKPOINT_NAME, load_checkpoint, save_checkpoint
 from tentarl.config import ConfigError
 from tentarl.training.config import TrainConfig, resume_conflicts
 from tentarl.training.curriculum import make_curriculum
 from tentarl.training.logging import ProgressBar, RunLogger
-from tentarl.training.run_folder import CONFIG_NAME, set_aside_previous_run
+from tentarl.training.run_folder import CONFIG_NAME, SUMMARY_NAME, set_aside_previous_run
 from tentarl.training.stats import episode_stats
 from tentarl.transforms import FRAMES_KEY, VECTOR_KEYS
 
@@ -262,11 +263,8 @@ class PPOTrainer:
     def _write_config(self) -> None:
         import yaml
 
-        path = os.path.join(self.output_dir, CONFIG_NAME)
-        tmp = path + ".tmp"
-        with open(tmp, "w") as f:
-            yaml.safe_dump(self.config.to_dict(), f, sort_keys=False)
-        os.replace(tmp, path)
+        text = yaml.safe_dump(self.config.to_dict(), sort_keys=False)
+        atomic_write(os.path.join(self.output_dir, CONFIG_NAME), lambda f: f.write(text.encode()))
 
     # -- collection ----------------------------------------------------------------------
     def make_collector(self, map_name: str):
@@ -351,7 +349,12 @@ class PPOTrainer:
 
     # -- loop ----------------------------------------------------------------------------
     def run(self) -> dict[str, Any]:
-        """Trains until ``config.frames``; returns a summary (frames, seconds, frames/s, ...)."""
+        """Trains until ``config.frames``; returns a summary (frames, seconds, frames/s, ...).
+
+        The summary is also written to ``summary.json`` in the run folder (atomically) whenever
+        the run ends: finished, stopped (``stop``, a signal) or out of time. ``seconds`` and
+        ``frames_per_second`` are this call's; ``frames`` counts the resumed run's too.
+        """
         cfg = self.config
         total = cfg.frames
         bar = ProgressBar(total, initial=self.frames, enabled=cfg.progress)
@@ -395,7 +398,7 @@ class PPOTrainer:
             self.save()
             self.logger.close()
         wall = time.monotonic() - start_time
-        return {
+        summary = {
             "frames": self.frames,
             "seconds": wall,
             "frames_per_second": (self.frames - start_frames) / wall if wall > 0 else float("nan"),
@@ -410,6 +413,8 @@ class PPOTrainer:
             # asked to stop and ended before total_frames (a stop set in the last iteration is not one)
             "stopped": self.stop.is_set() and self.frames < total,
         }
+        atomic_write_json(summary, os.path.join(self.output_dir, SUMMARY_NAME), indent=2)
+        return summary
 
     def _should_stop(self, start_time: float) -> bool:
         limit = self.config.time_limit_minutes

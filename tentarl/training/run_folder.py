@@ -1,7 +1,8 @@
 """The run folder's files, and setting a previous run aside instead of overwriting it.
 
 A run folder holds what :class:`~tentarl.training.PPOTrainer` writes: ``checkpoint.pt``,
-``config.yaml``, ``log.csv`` and the torchrl logger's folder (:data:`RUN_OUTPUTS`). Starting
+``config.yaml``, ``log.csv``, the torchrl logger's folder and, when a run ends (finished,
+stopped or out of time), ``summary.json`` (:data:`RUN_OUTPUTS`). Starting
 over in a used folder (``resume=false``) moves those into ``previous/<UTC time>/`` first, so
 that nothing a user trained is lost and the new ``log.csv`` holds only the new run.
 """
@@ -13,16 +14,18 @@ import time
 
 from tentarl.training.checkpoint import CHECKPOINT_NAME
 
-__all__ = ["CONFIG_NAME", "LOG_NAME", "LOGGER_FOLDERS", "RUN_OUTPUTS", "set_aside_previous_run"]
+__all__ = ["CONFIG_NAME", "LOG_NAME", "SUMMARY_NAME", "LOGGER_FOLDERS", "RUN_OUTPUTS", "set_aside_previous_run"]
 
 #: The resolved config of the run (YAML).
 CONFIG_NAME = "config.yaml"
 #: The scalars of every logged iteration (CSV).
 LOG_NAME = "log.csv"
+#: What :meth:`~tentarl.training.PPOTrainer.run` returned when the run last ended (JSON).
+SUMMARY_NAME = "summary.json"
 #: The folder each ``logger=`` option writes into (``none`` writes none).
 LOGGER_FOLDERS: dict[str, str] = {"tensorboard": "tensorboard", "csv": "csv", "wandb": "wandb", "mlflow": "mlruns"}
 #: What a training run writes into its folder (files and the loggers' folders).
-RUN_OUTPUTS: tuple[str, ...] = (CHECKPOINT_NAME, CONFIG_NAME, LOG_NAME, *LOGGER_FOLDERS.values())
+RUN_OUTPUTS: tuple[str, ...] = (CHECKPOINT_NAME, CONFIG_NAME, LOG_NAME, SUMMARY_NAME, *LOGGER_FOLDERS.values())
 
 
 def set_aside_previous_run(folder: str | os.PathLike) -> str | None:
