@@ -16,7 +16,10 @@ from tentarl.sim.worlds import TEST_SEEDS, TRAIN_SEEDS, parse_world_name
 
 
 def test_shipped_suites():
-    assert {"paper", "paper_random", "procedural", "testing"} <= set(list_suites())
+    assert {"paper", "paper_random", "procedural", "patrol", "testing"} <= set(list_suites())
+    patrol = load_suite("patrol")
+    assert patrol.family_names == ["patrol"] and len(patrol.maps) == 20 and patrol.episodes == 5
+    assert all(parse_world_name(m.name).seed in TEST_SEEDS for m in patrol.maps)
     paper = load_suite("paper")
     assert [m.name for m in paper.maps] == ["m1", "m2", "m3", "m4", "m5"] and paper.episodes == 50
     assert all(r.is_point for m in paper.maps for r in m.start_regions + m.goal_regions)

@@ -21,11 +21,15 @@ from tentarl.sim.worlds import (
 )
 from tentarl.sim.worlds.validate import ROBOT_RADIUS, route_waypoints, validate_world
 
-FAMILIES = ["clutter", "corridor", "rooms", "office", "dead_end", "crowd", "museum"]
+FAMILIES = ["clutter", "corridor", "rooms", "office", "dead_end", "crowd", "museum", "patrol"]
 
 
-def test_families_are_the_seven_of_the_issue():
+def test_families_are_the_seven_of_the_issue_and_patrol():
     assert sorted(list_families()) == sorted(FAMILIES)
+    # the training protocol keeps the issue's seven; patrol is a family it never draws
+    from tentarl.training.curriculum import WorldCurriculumConfig
+
+    assert sorted(WorldCurriculumConfig().families) == sorted(set(FAMILIES) - {"patrol"})
 
 
 @pytest.mark.parametrize("family", FAMILIES)
@@ -101,6 +105,48 @@ def test_corridor_dimensions_follow_the_issue_and_the_difficulty():
             heading = {math.copysign(1.0, g.waypoints[0][0]) for g in spec.pedestrians}
             if len(spec.pedestrians) >= 2:
                 assert heading == {-1.0, 1.0}
+
+
+def _segments_cross(p, q, a, b):
+    def side(o, u, v):
+        return (u[0] - o[0]) * (v[1] - o[1]) - (u[1] - o[1]) * (v[0] - o[0])
+
+    return side(p, q, a) * side(p, q, b) < 0 and side(a, b, p) * side(a, b, q) < 0
+
+
+@pytest.mark.parametrize("difficulty", [0.0, 1.0])
+def test_patrol_lines_cross_the_route_like_m5(difficulty):
+    params = family_params("patrol", difficulty)
+    for seed in range(4):
+        spec = generate_world("patrol", seed=seed, difficulty=difficulty)
+        (start,), (goal,) = spec.start_regions, spec.goal_regions
+        centre = [((r.x[0] + r.x[1]) / 2, (r.y[0] + r.y[1]) / 2) for r in (start, goal)]
+        patrols = [g for g in spec.pedestrians if g.route == "cycle"]
+        assert params.lines[0] <= len(patrols) <= params.lines[1]
+        for g in patrols:
+            assert params.walkers[0] <= g.count <= params.walkers[1]
+            assert params.speed[0] <= g.speed_mean <= params.speed[1]
+            # back and forth between the two ends of a line that cuts the straight route
+            assert _segments_cross(g.waypoints[0], g.waypoints[-1], *centre), (seed, g.waypoints)
+            for end in (g.waypoints[0], g.waypoints[-1]):
+                for r in (start, goal):
+                    dx = max(r.x[0] - end[0], end[0] - r.x[1], 0.0)
+                    dy = max(r.y[0] - end[1], end[1] - r.y[1], 0.0)
+                    assert math.hypot(dx, dy) >= 1.0 - 1e-3
+
+
+def test_the_published_procedural_worlds_stay_as_they_were():
+    # docs/results.md reports policies on these 140 worlds; a change to a family's generator
+    # that alters them makes every published figure incomparable with a new evaluation.
+    # Fingerprint of load_suite("procedural").maps, taken when those figures were measured.
+    import hashlib
+
+    from tentarl.evaluation.suites import load_suite
+
+    maps = load_suite("procedural").maps
+    assert len(maps) == 140
+    digest = hashlib.sha256(repr(list(maps)).encode()).hexdigest()
+    assert digest == "81d2834129658e7f22c059ab3fc16e3dd44af531b3f9bf60317af224c1acb252"
 
 
 def test_crowd_has_10_to_30_people_and_groups_walking_together():

@@ -16,8 +16,9 @@ A suite file lists map groups and/or a rule for generated test worlds::
 
 Shipped suites: ``paper`` (M1-M5 as the authors ran them), ``paper_random`` (M1-M5 with start
 and goal regions of about 2 x 2 m around the authors' points, see :func:`widen_regions`) and
-``procedural`` (20 worlds per family at test seeds), ``testing`` (the ICRA22 test worlds
-testing_lvl_1..10). Every map a shipped suite names is a test map (:func:`suite_map_names`),
+``procedural`` (20 worlds per family at test seeds), ``patrol`` (20 test worlds of the
+``patrol`` family, which the ``worlds`` training protocol does not draw: a held-out kind of
+world), ``testing`` (the ICRA22 test worlds testing_lvl_1..10). Every map a shipped suite names is a test map (:func:`suite_map_names`),
 which training refuses. :func:`load_suite` resolves and validates
 every map at load time (an unknown map or family, a test world that fails validation: a
 ``ValueError`` naming it). :func:`run_suite` evaluates a policy on all maps and
@@ -27,7 +28,7 @@ and with static obstacles apart, timeouts, SPL, personal-space times.
 Examples:
     >>> from tentarl.evaluation.suites import list_suites, load_suite
     >>> list_suites()
-    ['paper', 'paper_random', 'procedural', 'testing']
+    ['paper', 'paper_random', 'patrol', 'procedural', 'testing']
     >>> suite = load_suite("paper_random")
     >>> [m.name for m in suite.maps][:2], suite.episodes
     (['m1_random', 'm2_random'], 50)

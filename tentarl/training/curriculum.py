@@ -173,7 +173,7 @@ class WorldCurriculumConfig:
         >>> WorldCurriculumConfig(families=["corridor", "maze"])
         Traceback (most recent call last):
         ...
-        ValueError: curriculum.worlds.families: unknown family 'maze' (known: clutter, corridor, crowd, dead_end, museum, office, rooms)
+        ValueError: curriculum.worlds.families: unknown family 'maze' (known: clutter, corridor, crowd, dead_end, museum, office, patrol, rooms)
     """
 
     families: tuple[str, ...] = ("clutter", "corridor", "rooms", "office", "dead_end", "crowd", "museum")

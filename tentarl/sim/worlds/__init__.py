@@ -19,7 +19,7 @@ refuses a test seed.
 Examples:
     >>> from tentarl.sim.worlds import resolve_world, list_families, parse_world_name
     >>> list_families()
-    ['clutter', 'corridor', 'crowd', 'dead_end', 'museum', 'office', 'rooms']
+    ['clutter', 'corridor', 'crowd', 'dead_end', 'museum', 'office', 'patrol', 'rooms']
     >>> spec = resolve_world("corridor/17")
     >>> spec.name, spec is resolve_world("corridor/17")
     ('corridor/17', True)
@@ -28,7 +28,7 @@ Examples:
     >>> resolve_world("maze/1")
     Traceback (most recent call last):
     ...
-    ValueError: world 'maze/1': unknown family 'maze' (known: clutter, corridor, crowd, dead_end, museum, office, rooms)
+    ValueError: world 'maze/1': unknown family 'maze' (known: clutter, corridor, crowd, dead_end, museum, office, patrol, rooms)
 """
 
 from __future__ import annotations

@@ -16,13 +16,16 @@ office     open-plan office: desk rows and columns, crossing traffic in the aisl
 dead_end   U-shaped pockets and dead-end bays between start and goal
 crowd      a hall with 10-30 pedestrians, singles and groups walking abreast
 museum     furnished exhibition rooms in the style of M4/M5 (tables, pedestals, benches)
+patrol     bunches of 2-8 walkers pacing back and forth on lines across the route (M5's
+           agents), in a hall with exhibits; not in the ``worlds`` training protocol, and its
+           own test suite (``suite=patrol``): a family the shipped policies never saw
 ========== =================================================================================
 
 Examples:
     >>> import random
     >>> from tentarl.sim.worlds.families import FAMILIES
     >>> sorted(FAMILIES)
-    ['clutter', 'corridor', 'crowd', 'dead_end', 'museum', 'office', 'rooms']
+    ['clutter', 'corridor', 'crowd', 'dead_end', 'museum', 'office', 'patrol', 'rooms']
     >>> params = FAMILIES["corridor"].params.at(1.0)
     >>> params.width
     (1.5, 1.8)
@@ -43,7 +46,7 @@ from tentarl.sim.maps import MapSpec
 from tentarl.sim.worlds.builder import WorldBuilder, lerp
 
 __all__ = ["Family", "FAMILIES", "ClutterParams", "CorridorParams", "RoomsParams", "OfficeParams",
-           "DeadEndParams", "CrowdParams", "MuseumParams"]
+           "DeadEndParams", "CrowdParams", "MuseumParams", "PatrolParams"]
 
 Range = tuple[float, float]
 
@@ -513,6 +516,22 @@ class MuseumParams(_Params):
                    speed=_rng(0.3, 0.5, 0.4, 0.8, d))
 
 
+def _exhibits(b: WorldBuilder, rng: random.Random, count: int) -> None:
+    """Places up to ``count`` museum exhibits: tables, marble pedestals, display cases, benches."""
+    for _ in range(count):
+        kind = rng.random()
+        yaw = rng.choice((0.0, math.pi / 2)) + rng.uniform(-0.1, 0.1)
+        if kind < 0.4:
+            size = (rng.uniform(1.0, 1.8), rng.uniform(0.6, 1.0))
+            b.place(lambda q: b.table(q, size, yaw=yaw), gap=1.0)
+        elif kind < 0.65:
+            b.place_box(size=(0.6, 0.6), height=1.1, gap=1.0, yaw=yaw, kind="MARBLE")
+        elif kind < 0.85:
+            b.place_box(size=(rng.uniform(1.2, 2.0), 0.5), height=1.0, gap=1.0, yaw=yaw, kind="CASE")
+        else:
+            b.place_box(size=(1.6, 0.45), height=0.45, gap=1.0, yaw=yaw, kind="BENCH")
+
+
 def _museum(p: MuseumParams, rng: random.Random, name: str) -> MapSpec:
     w, h = _draw(rng, p.size_x), _draw(rng, p.size_y)
     b = WorldBuilder(name, bounds=((-w / 2, w / 2), (-h / 2, h / 2)), rng=rng)
@@ -527,22 +546,101 @@ def _museum(p: MuseumParams, rng: random.Random, name: str) -> MapSpec:
         length = rng.uniform(0.35, 0.55) * h
         y0 = side * h / 2
         b.wall((x, y0), (x, y0 - side * length))
-    for _ in range(_count(rng, p.exhibits)):
-        kind = rng.random()
-        yaw = rng.choice((0.0, math.pi / 2)) + rng.uniform(-0.1, 0.1)
-        if kind < 0.4:
-            size = (rng.uniform(1.0, 1.8), rng.uniform(0.6, 1.0))
-            b.place(lambda q: b.table(q, size, yaw=yaw), gap=1.0)
-        elif kind < 0.65:
-            b.place_box(size=(0.6, 0.6), height=1.1, gap=1.0, yaw=yaw, kind="MARBLE")
-        elif kind < 0.85:
-            b.place_box(size=(rng.uniform(1.2, 2.0), 0.5), height=1.0, gap=1.0, yaw=yaw, kind="CASE")
-        else:
-            b.place_box(size=(1.6, 0.45), height=0.45, gap=1.0, yaw=yaw, kind="BENCH")
+    _exhibits(b, rng, _count(rng, p.exhibits))
     for q in _free_points(b, _count(rng, p.visitors)):
         b.pedestrian(start=q, route="random_goals", speed=_draw(rng, p.speed))
     return b.build(description=f"Exhibition hall {w:.1f} x {h:.1f} m, {len(b.obstacles)} exhibit parts, "
                                f"{len(b.pedestrians)} visitors.")
+
+
+# -------------------------------------------------------------------------------------- patrol
+@dataclass(frozen=True, kw_only=True)
+class PatrolParams(_Params):
+    """A furnished hall crossed by bunches of walkers pacing back and forth on one line, as M5's
+    six agents do on x = 20 m across the robot's way: start and goal in opposite corners, each
+    patrol line crossing the straight start-goal route between 30% and 70% of its length.
+
+    Args:
+        size_x: Hall length range (m). size_y: Hall width range (m).
+        lines: Range of patrol lines.
+        walkers: Range of walkers per line (one bunch, starting within ``spread`` of each other).
+        spread: Range of the bunch's half-extent at the start (m; M5: 0.1).
+        line_length: Range of a line's length (m), shortened to stay 1 m from the regions.
+        angle: Largest deviation of a line from square across the route (rad).
+        speed: Walker speed range (m/s; M5: 0.2 with a spread of 0.04).
+        exhibits: Range of museum exhibits kept off the lines (tables, pedestals, cases, benches).
+        visitors: Range of random-goal visitors besides the patrols.
+    """
+
+    size_x: Range
+    size_y: Range
+    lines: tuple[int, int]
+    walkers: tuple[int, int]
+    spread: Range
+    line_length: Range
+    angle: float
+    speed: Range
+    exhibits: tuple[int, int]
+    visitors: tuple[int, int]
+
+    @classmethod
+    def at(cls, d: float) -> PatrolParams:
+        return cls(size_x=(10.0, 14.0), size_y=(8.0, 11.0), lines=_int_range((1, 1), (1, 2), d),
+                   walkers=_int_range((2, 4), (5, 8), d), spread=(0.1, 0.5), line_length=_rng(4.0, 6.0, 6.0, 9.0, d),
+                   angle=0.5, speed=_rng(0.2, 0.4, 0.3, 0.8, d), exhibits=_int_range((2, 4), (6, 10), d),
+                   visitors=_int_range((0, 0), (0, 2), d))
+
+
+def _patrol(p: PatrolParams, rng: random.Random, name: str) -> MapSpec:
+    w, h = _draw(rng, p.size_x), _draw(rng, p.size_y)
+    b = WorldBuilder(name, bounds=((-w / 2, w / 2), (-h / 2, h / 2)), rng=rng)
+    m = b.clearance + 0.05
+    sx, sy = rng.choice((-1, 1)), rng.choice((-1, 1))  # the start's corner; the goal's is opposite
+    corners = []
+    for cx, cy in ((sx, sy), (-sx, -sy)):
+        x = (w / 2 - m - 1.4, w / 2 - m) if cx > 0 else (-w / 2 + m, -w / 2 + m + 1.4)
+        y = (h / 2 - m - 1.4, h / 2 - m) if cy > 0 else (-h / 2 + m, -h / 2 + m + 1.4)
+        corners.append((sum(x) / 2, sum(y) / 2))
+        b.add_region(x, y, goal=bool(corners[1:]))
+    (x0, y0), (x1, y1) = corners
+    route = math.atan2(y1 - y0, x1 - x0)
+    n_lines = _count(rng, p.lines)
+    lo, hi = (0.3, 0.7)
+    lines = []
+    for k in range(n_lines):  # lines at distinct fractions of the route, in their own slice of it
+        t = rng.uniform(lo + (hi - lo) * k / n_lines, lo + (hi - lo) * (k + 1) / n_lines)
+        cross = (x0 + t * (x1 - x0), y0 + t * (y1 - y0))
+        a = route + math.pi / 2 + rng.uniform(-p.angle, p.angle)
+        half = _draw(rng, p.line_length) / 2
+        ends = []
+        for sign in (1, -1):  # walk out from the crossing point until the hall or a region stops it
+            s, step = 0.0, 0.1
+            while s + step <= half:
+                q = (cross[0] + sign * (s + step) * math.cos(a), cross[1] + sign * (s + step) * math.sin(a))
+                if not (-w / 2 + 0.7 <= q[0] <= w / 2 - 0.7 and -h / 2 + 0.7 <= q[1] <= h / 2 - 0.7) \
+                        or not b.far_from_regions(q, 1.0):
+                    break
+                s += step
+            ends.append((cross[0] + sign * s * math.cos(a), cross[1] + sign * s * math.sin(a)))
+        lines.append(ends)
+        for j in range(11):  # furniture keeps off a 1.6 m band along the line
+            q = (ends[0][0] + (ends[1][0] - ends[0][0]) * j / 10, ends[0][1] + (ends[1][1] - ends[0][1]) * j / 10)
+            b.keep_out.append(((q[0] - 0.8, q[0] + 0.8), (q[1] - 0.8, q[1] + 0.8)))
+    _exhibits(b, rng, _count(rng, p.exhibits))
+    walkers = 0
+    for a_end, c_end in lines:
+        f = rng.random()
+        start = (a_end[0] + f * (c_end[0] - a_end[0]), a_end[1] + f * (c_end[1] - a_end[1]))
+        n = _count(rng, p.walkers)
+        spread = _draw(rng, p.spread)
+        wps = [a_end, c_end] if rng.random() < 0.5 else [c_end, a_end]
+        b.pedestrian(start=start, waypoints=wps, route="cycle", count=n, spread=(spread, spread),
+                     speed=_draw(rng, p.speed), speed_std=0.04, waypoint_radius=1.0)
+        walkers += n
+    for q in _free_points(b, _count(rng, p.visitors)):
+        b.pedestrian(start=q, route="random_goals", speed=_draw(rng, p.speed))
+    return b.build(description=f"Hall {w:.1f} x {h:.1f} m, {walkers} walkers pacing {len(lines)} line(s) across "
+                               f"the route, {len(b.obstacles)} exhibit parts.")
 
 
 # ------------------------------------------------------------------------------------ registry
@@ -565,4 +663,5 @@ FAMILIES: dict[str, Family] = {f.name: f for f in (
     Family("dead_end", DeadEndParams, _dead_end, False, "U-shaped pockets and dead-end bays"),
     Family("crowd", CrowdParams, _crowd, True, "10-30 people, groups walking abreast"),
     Family("museum", MuseumParams, _museum, False, "furnished exhibition rooms in the style of M4/M5"),
+    Family("patrol", PatrolParams, _patrol, True, "bunches of walkers pacing a line across the route (M5)"),
 )}
