@@ -41,17 +41,15 @@ def atomic_write(path: str | os.PathLike, write: Callable[[IO[bytes]], None]) ->
         ``path`` as a :class:`~pathlib.Path`.
 
     Examples:
-        >>> import os, tempfile
+        >>> import contextlib, os, tempfile
         >>> from tentarl.files import atomic_write
         >>> p = os.path.join(tempfile.mkdtemp(), "a.txt")
         >>> _ = atomic_write(p, lambda f: f.write(b"first"))
         >>> def broken(f):
         ...     f.write(b"half")
         ...     raise RuntimeError("disk full")
-        >>> try:
+        >>> with contextlib.suppress(RuntimeError):
         ...     atomic_write(p, broken)
-        ... except RuntimeError:
-        ...     pass
         >>> open(p).read(), sorted(os.listdir(os.path.dirname(p)))
         ('first', ['a.txt'])
     """
