@@ -135,18 +135,21 @@ def test_patrol_lines_cross_the_route_like_m5(difficulty):
                     assert math.hypot(dx, dy) >= 1.0 - 1e-3
 
 
-def test_the_published_procedural_worlds_stay_as_they_were():
-    # docs/results.md reports policies on these 140 worlds; a change to a family's generator
-    # that alters them makes every published figure incomparable with a new evaluation.
-    # Fingerprint of load_suite("procedural").maps, taken when those figures were measured.
+@pytest.mark.parametrize("suite,count,fingerprint", [
+    ("procedural", 140, "81d2834129658e7f22c059ab3fc16e3dd44af531b3f9bf60317af224c1acb252"),
+    ("patrol", 20, "6bae637d8faebd37d1d5867c21edbec38e0f56b94fce09b065f1b5a83e55bac2"),
+])
+def test_the_published_test_worlds_stay_as_they_were(suite, count, fingerprint):
+    # docs/results.md reports policies on these worlds; a change to a family's generator that
+    # alters them makes every published figure incomparable with a new evaluation.
+    # Fingerprint of load_suite(suite).maps, taken when those figures were measured.
     import hashlib
 
     from tentarl.evaluation.suites import load_suite
 
-    maps = load_suite("procedural").maps
-    assert len(maps) == 140
-    digest = hashlib.sha256(repr(list(maps)).encode()).hexdigest()
-    assert digest == "81d2834129658e7f22c059ab3fc16e3dd44af531b3f9bf60317af224c1acb252"
+    maps = load_suite(suite).maps
+    assert len(maps) == count
+    assert hashlib.sha256(repr(list(maps)).encode()).hexdigest() == fingerprint
 
 
 def test_crowd_has_10_to_30_people_and_groups_walking_together():

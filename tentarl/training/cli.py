@@ -23,6 +23,8 @@ import threading
 from collections.abc import Sequence
 from typing import Any
 
+from tentarl.files import json_safe
+
 __all__ = ["train", "export"]
 
 
@@ -65,7 +67,8 @@ def _train_task(cfg: Any) -> dict[str, Any]:
     if summary["stopped"]:
         signum = received[0]
         raise stopped(f"stopped by {signal.Signals(signum).name}", summary["frames"], summary["output_dir"], signum)
-    print(json.dumps({k: v for k, v in summary.items() if k != "last"}, default=str))
+    # the run folder's summary.json less the last logged row, as strict JSON like the file
+    print(json.dumps(json_safe({k: v for k, v in summary.items() if k != "last"}), default=str, allow_nan=False))
     return summary
 
 

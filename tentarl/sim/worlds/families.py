@@ -597,11 +597,11 @@ def _patrol(p: PatrolParams, rng: random.Random, name: str) -> MapSpec:
     m = b.clearance + 0.05
     sx, sy = rng.choice((-1, 1)), rng.choice((-1, 1))  # the start's corner; the goal's is opposite
     corners = []
-    for cx, cy in ((sx, sy), (-sx, -sy)):
+    for k, (cx, cy) in enumerate(((sx, sy), (-sx, -sy))):  # k = 0: start region, 1: goal region
         x = (w / 2 - m - 1.4, w / 2 - m) if cx > 0 else (-w / 2 + m, -w / 2 + m + 1.4)
         y = (h / 2 - m - 1.4, h / 2 - m) if cy > 0 else (-h / 2 + m, -h / 2 + m + 1.4)
+        b.add_region(x, y, goal=k == 1)
         corners.append((sum(x) / 2, sum(y) / 2))
-        b.add_region(x, y, goal=bool(corners[1:]))
     (x0, y0), (x1, y1) = corners
     route = math.atan2(y1 - y0, x1 - x0)
     n_lines = _count(rng, p.lines)
