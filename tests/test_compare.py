@@ -30,6 +30,25 @@ def test_a_table_with_seeds_and_a_single_run(tmp_path):
     assert {p.name for p in (tmp_path / "out").iterdir()} == {"compare.md", "compare.json", "compare.png"}
 
 
+def test_the_dynamic_families_have_their_own_mean_row(tmp_path):
+    """The dynamic row averages the families the registry marks dynamic (corridor), not the static ones."""
+    def run(name, corridor, rooms):
+        folder = tmp_path / name
+        folder.mkdir()
+        rows = [{"map": f"{fam}/{1000000 + i}", "family": fam, "success_rate": s}
+                for fam, s in (("corridor", corridor), ("rooms", rooms)) for i in range(3)]
+        (folder / "suite.json").write_text(json.dumps({"suite": "procedural", "policy": name, "maps": rows}))
+        return [folder]
+
+    table = compare_policies({"a": run("a", 0.8, 0.2), "dwa": run("dwa", 0.2, 1.0)})
+    assert table["dynamic_families"] == ["corridor"]
+    lines = markdown(table).splitlines()
+    assert lines[-2] == "| mean of IQMs, dynamic (corridor) | 0.80 | 0.20 |"
+    assert lines[-1] == "| mean of IQMs | 0.50 | 0.60 |"
+    static = compare_policies({"a": [_suite(tmp_path / "static", [1.0, 0.5], family="rooms")]})
+    assert static["dynamic_families"] == [] and "dynamic" not in markdown(static)
+
+
 def test_bad_input_is_named_with_exit_code_2(tmp_path, capsys):
     a = _suite(tmp_path / "a", [1.0, 0.0])
     other = _suite(tmp_path / "b", [1.0, 0.0, 1.0])

@@ -16,7 +16,7 @@ Examples:
 from tentarl.evaluation.config import EvalConfig, load_eval_config
 from tentarl.evaluation.metrics import PERSONAL_SPACE, EpisodeLog, rate, spl, summarize, time_in_band, wilson_interval
 from tentarl.evaluation.policies import CheckpointError, PolicySource, list_pretrained, load_eval_checkpoint, resolve_policy
-from tentarl.evaluation.runner import evaluate_maps, run_episodes
+from tentarl.evaluation.runner import evaluate_maps, run_episodes, run_episodes_together
 
 __all__ = [
     "EvalConfig",
@@ -35,4 +35,5 @@ __all__ = [
     "resolve_policy",
     "evaluate_maps",
     "run_episodes",
+    "run_episodes_together",
 ]

@@ -67,9 +67,13 @@ def run_evaluation(config: Any, *, echo: Any = print) -> dict[str, Any]:
 
         suite = load_suite(config.suite)
     episodes = config.episodes or (suite.episodes if suite is not None else 50)
+    seeds = None
+    if suite is not None and config.families is not None:  # each map keeps its seed of the whole suite
+        suite, index = suite.only(config.families)
+        seeds = [config.seed + k for k in index]
     maps = {m.name: m for m in suite.maps} if suite is not None else {m: m for m in config.maps}
-    logs = evaluate_maps(source, list(maps.values()), episodes=episodes, seed=config.seed,
-                         max_steps=config.max_steps, log=echo)
+    logs = evaluate_maps(source, list(maps.values()), episodes=episodes, seed=config.seed, seeds=seeds,
+                         max_steps=config.max_steps, maps_at_once=config.maps_at_once, log=echo)
     rows = [{"policy": source.name, "map": name, **summarize(map_logs)} for name, map_logs in logs.items()]
     seconds = time.monotonic() - tic
     echo(format_table(rows))

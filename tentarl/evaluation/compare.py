@@ -6,7 +6,10 @@ per training seed (a planner has one). Every policy's column is
 stratified bootstrap 95% interval; with one folder the interval reflects the worlds only), so
 the table compares policies on the same worlds with the same statistics (a policy with one
 folder gets an interval over the family's worlds instead, as ``aggregate_scores`` says; the
-column header gives the number of runs). The last row is the mean of the family IQMs. Command line::
+column header gives the number of runs). The last row is the mean of the family IQMs; before
+it, where the suite has any, the same mean over the dynamic families (those of
+:data:`tentarl.sim.worlds.FAMILIES` marked ``dynamic``: walkers on the route), the figure the
+issue's "ahead of the best classical planner on the dynamic families" is read from. Command line::
 
     python -m tentarl.evaluation.compare \\
         tentabot_1dcnn_fc=eval/t1-seed0,eval/t1-seed1,eval/t1-seed2 dwa=eval/dwa \\
@@ -72,12 +75,18 @@ def compare_policies(runs: Mapping[str, Sequence[str | Path]], *, metric: str = 
     for name, w in worlds.items():
         if w != worlds[first]:
             raise ValueError(f"compare: {name!r} was evaluated on other families or worlds than {first!r}: {w} vs {worlds[first]}")
-    return {"metric": metric, "families": families, "policies": list(runs), "cells": cells,
-            "runs": {name: len(folders) for name, folders in runs.items()}}
+    from tentarl.sim.worlds import FAMILIES
+
+    dynamic = [f for f in families if f in FAMILIES and FAMILIES[f].dynamic]
+    return {"metric": metric, "families": families, "dynamic_families": dynamic, "policies": list(runs),
+            "cells": cells, "runs": {name: len(folders) for name, folders in runs.items()}}
 
 
 def markdown(table: Mapping[str, Any]) -> str:
-    """The comparison as a markdown table: a row per family (IQM [95% CI]) and the mean of the IQMs."""
+    """The comparison as a markdown table: a row per family (IQM [95% CI]) and the means of the IQMs.
+
+    The means: over the dynamic families (a row only where the table has any) and over all.
+    """
     policies = table["policies"]
     head = "| family | " + " | ".join(f"{p} ({table['runs'][p]} run{'s' if table['runs'][p] > 1 else ''})"
                                      for p in policies) + " |"
@@ -85,8 +94,14 @@ def markdown(table: Mapping[str, Any]) -> str:
     for fam in table["families"]:
         cells = [table["cells"][p][fam] for p in policies]
         lines.append(f"| {fam} | " + " | ".join(f"{c['iqm']:.2f} [{c['iqm_lo']:.2f}, {c['iqm_hi']:.2f}]" for c in cells) + " |")
-    means = [sum(table["cells"][p][f]["iqm"] for f in table["families"]) / len(table["families"]) for p in policies]
-    lines.append("| mean of IQMs | " + " | ".join(f"{m:.2f}" for m in means) + " |")
+    def mean_row(label: str, families: Sequence[str]) -> str:
+        means = [sum(table["cells"][p][f]["iqm"] for f in families) / len(families) for p in policies]
+        return f"| {label} | " + " | ".join(f"{m:.2f}" for m in means) + " |"
+
+    dynamic = table.get("dynamic_families", [])
+    if dynamic:
+        lines.append(mean_row(f"mean of IQMs, dynamic ({', '.join(dynamic)})", dynamic))
+    lines.append(mean_row("mean of IQMs", table["families"]))
     return "\n".join(lines)
 
 

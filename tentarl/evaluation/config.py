@@ -49,6 +49,14 @@ class EvalConfig:
             geodesic path to the goal (:class:`~tentarl.transforms.subgoal.GeodesicSubgoal`), the
             global guidance a recipe's ``observation.subgoal`` gives a learned policy (which takes
             its own from its checkpoint); ``None``: straight to the goal.
+        families: evaluate only these families of the suite (``None``: all). Each map keeps
+            the seed it has in the whole suite (``seed + its index there``), so the episodes
+            are those of a full run: a planner too slow for the whole suite can be measured on
+            the families that matter and compared world by world.
+        maps_at_once: run this many maps side by side with one policy call per step for all
+            of them (:func:`~tentarl.evaluation.runner.run_episodes_together`; the same
+            episodes, fewer and larger policy calls: TEB's batched band optimisation is then
+            about 2x cheaper per world on the 2-core machine, docs/benchmarks.md).
 
     Examples:
         >>> from tentarl.evaluation.config import EvalConfig
@@ -73,6 +81,8 @@ class EvalConfig:
     planner: Any = None
     label: str | None = None
     subgoal: float | None = None
+    families: tuple[str, ...] | None = None
+    maps_at_once: int = 1
 
     def __post_init__(self) -> None:
         if not self.policy:
@@ -98,6 +108,16 @@ class EvalConfig:
 
                 self.suite = OmegaConf.to_container(self.suite, resolve=True)
             load_suite(self.suite)  # resolves every map once (cached): errors at load time
+        if self.families is not None:
+            families = (self.families,) if isinstance(self.families, str) else tuple(self.families)
+            if self.suite is None:
+                raise ValueError(f"families={list(families)!r} selects families of a suite: give suite=...")
+            if not families:
+                raise ValueError("families must name at least one family of the suite, or be null")
+            load_suite(self.suite).only(families)  # an unknown family: named here
+            self.families = families
+        if isinstance(self.maps_at_once, bool) or not isinstance(self.maps_at_once, int) or self.maps_at_once < 1:
+            raise ValueError(f"maps_at_once must be an int >= 1, got {self.maps_at_once!r}")
         if self.episodes is not None and self.episodes < 1:
             raise ValueError(f"episodes must be an int >= 1, got {self.episodes!r}")
         for name, lo in (("seed", 0),):

@@ -27,7 +27,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 from tentarl.evaluation.metrics import FAILURE_CAUSES, OUTCOMES, EpisodeLog
 from tentarl.evaluation.policies import PolicySource
 
-__all__ = ["run_episodes", "evaluate_maps", "closing_speeds"]
+__all__ = ["run_episodes", "run_episodes_together", "evaluate_maps", "closing_speeds"]
 
 
 _UNSET = object()
@@ -82,6 +82,202 @@ def closing_speeds(state: Any, actions: torch.Tensor) -> tuple[torch.Tensor, tor
     return robot, walker
 
 
+class _Episodes:
+    """The record of one env's first episode per world, step by step (:func:`run_episodes_together`)."""
+
+    def __init__(self, env: Any, td: Any, *, map_name: str, limit: int, record_pedestrians: bool) -> None:
+        self.env, self.base, self.map_name, self.limit = env, _base(env), map_name, limit
+        n = self.n = self.base.num_envs
+        self.pose = td.get("robot_pose").to(torch.float64).cpu()
+        self.goal = td.get("goal").to(torch.float64).cpu()
+        self.positions: list[list[tuple[float, float]]] = [[(float(p[0]), float(p[1]))] for p in self.pose]
+        self.ped_dist: list[list[float]] = [[] for _ in range(n)]
+        self.steps = [0] * n
+        self.outcome: list[str | None] = [None] * n
+        self.causes: list[tuple[str, ...]] = [()] * n
+        self.closing: list[tuple[float, float] | None] = [None] * n
+        self.path = [0.0] * n
+        self.active = torch.ones(n, dtype=torch.bool)
+        self.record_pedestrians = record_pedestrians
+        self.tracks: list[list[tuple[tuple[float, float], ...]]] = [[] for _ in range(n)]
+        if record_pedestrians:
+            self._record(td, list(range(n)))
+
+    def _record(self, state: Any, worlds: list[int]) -> None:
+        xy = state.get("pedestrians")[..., :2].to(torch.float64).cpu()
+        xy = torch.where(state.get("pedestrians_active").cpu()[..., None], xy, math.nan)
+        for i in worlds:
+            self.tracks[i].append(tuple((float(x), float(y)) for x, y in xy[i].tolist()))
+
+    def after_step(self, td: Any, t: int) -> None:
+        """Records step ``t`` (0-based) from ``td``, the output of ``env.step``, for the worlds still running."""
+        n = self.n
+        nxt = td.get("next")
+        done = nxt.get("done").reshape(n).cpu()
+        ended = {k: nxt.get(("metrics", k)).reshape(n).cpu() for k in OUTCOMES + FAILURE_CAUSES}
+        p = nxt.get("robot_pose").cpu()
+        closest = nxt.get(("metrics", "closest_pedestrian")).reshape(n).cpu()
+        length = nxt.get(("metrics", "path_length")).reshape(n).cpu()
+        if self.record_pedestrians:
+            self._record(nxt, torch.nonzero(self.active).view(-1).tolist())
+        speeds: Any = _UNSET
+        for i in torch.nonzero(self.active).view(-1).tolist():
+            self.steps[i] = t + 1
+            self.positions[i].append((float(p[i, 0]), float(p[i, 1])))
+            d = float(closest[i])
+            self.ped_dist[i].append(d if not math.isnan(d) else math.inf)
+            self.path[i] = float(length[i])
+            if bool(done[i]) or t + 1 == self.limit:
+                # the env's outcome; an episode still running at the evaluation's own step
+                # limit is a timeout
+                self.outcome[i] = next((k for k in OUTCOMES if bool(ended[k][i])), "timeout")
+                if self.outcome[i] == "failure":
+                    self.causes[i] = tuple(k for k in FAILURE_CAUSES if bool(ended[k][i]))
+                    if "pedestrian" in self.causes[i]:
+                        if speeds is _UNSET:  # once per step, for all worlds
+                            speeds = closing_speeds(td, self.base.primitives.actions)
+                        if speeds is not None:
+                            self.closing[i] = (float(speeds[0][i]), float(speeds[1][i]))
+                self.active[i] = False
+
+    def logs(self, *, spl_reference: str, spl_inflation: float) -> list[EpisodeLog]:
+        n, base = self.n, self.base
+        pose, goal = self.pose, self.goal
+        if spl_reference == "geodesic":
+            from tentarl.evaluation.geodesic import shortest_path_lengths
+
+            specs = base.maps
+            reference = [0.0] * n
+            for spec in {id(m): m for m in specs}.values():  # one raster per distinct map
+                worlds = [i for i in range(n) if specs[i] is spec]
+                lengths = shortest_path_lengths(spec, pose[worlds, :2].numpy(), goal[worlds].numpy(),
+                                                inflation=spl_inflation)
+                for i, length in zip(worlds, lengths.tolist()):
+                    reference[i] = length
+        else:
+            reference = [float((goal[i] - pose[i, :2]).norm()) for i in range(n)]
+        dt, tolerance = float(base.config.action_duration), float(base.config.goal_tolerance)
+        return [EpisodeLog(
+            outcome=self.outcome[i] or "timeout", causes=self.causes[i], steps=self.steps[i], dt=dt,
+            path_length=self.path[i], shortest_path=max(reference[i] - tolerance, 0.0),
+            pedestrian_distance=tuple(self.ped_dist[i]), map=self.map_name, episode=i,
+            positions=tuple(self.positions[i]), goal=(float(goal[i, 0]), float(goal[i, 1])),
+            pedestrian_tracks=tuple(self.tracks[i]), pedestrian_closing=self.closing[i],
+        ) for i in range(n)]
+
+
+# read by a planner to tell a restarted episode (tentarl.planners.base.reset_worlds)
+_RESET_KEYS = ("is_init", ("metrics", "step_count"))
+
+
+def _act_together(policy: Callable, tds: list[Any]) -> list[Any]:
+    """One call of ``policy`` for the worlds of all ``tds``; writes each its ``"action"`` rows."""
+    if len(tds) == 1:
+        return [policy(tds[0])]
+    keys = list(getattr(policy, "in_keys", None) or [])
+    if not keys:
+        raise ValueError(f"maps_at_once > 1 needs a policy with in_keys (a tensordict module), got {type(policy).__name__}")
+    keys += [k for k in _RESET_KEYS if k not in keys]
+    parts = [td.select(*keys, strict=False) for td in tds]
+    try:
+        joint = torch.cat(parts, 0)
+    except (RuntimeError, KeyError) as err:
+        shapes = [{str(k): tuple(v.shape) for k, v in p.items(True, True)} for p in parts[:2]]
+        raise ValueError(f"maps_at_once > 1: the policy's inputs {keys} differ between the maps' envs "
+                         f"(first two: {shapes}); evaluate these maps one at a time") from err
+    action = policy(joint).get("action")
+    first = 0
+    for td in tds:
+        n = td.batch_size[0]
+        td.set("action", action[first:first + n].to(td.device))
+        first += n
+    return tds
+
+
+def run_episodes_together(
+    envs: Sequence[Any],
+    policy: Callable,
+    *,
+    map_names: Sequence[str] | None = None,
+    max_steps: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    spl_reference: str = "geodesic",
+    spl_inflation: float = 0.2,
+    record_pedestrians: bool = False,
+) -> list[list[EpisodeLog]]:
+    """:func:`run_episodes` on several envs side by side, with one ``policy`` call per step for all.
+
+    Every env is reset once, then all are stepped together until every world of every env has
+    ended its first episode; at each step the policy sees the worlds of all envs as one batch
+    (the keys it reads, concatenated env after env) and each env gets its own rows of the
+    action. Each env keeps its own seed, maps and draws, so a policy that acts on each world
+    independently of the others (the planners; a learned policy up to the last bits of a
+    batched matrix product) records the same episodes as :func:`run_episodes` one env at a
+    time, in a fraction of the policy calls. That is what makes the batched TEB band
+    optimisation affordable on a suite of many maps.
+
+    Args:
+        envs: :class:`tentarl.envs.NavigationEnv` s (or ``TransformedEnv`` s around them) with
+            the same observation keys and shapes; a world count of their own each.
+        policy: as in :func:`run_episodes`; with more than one env, a tensordict module with
+            ``in_keys``.
+        map_names: one per env, recorded in the logs (default ``""``).
+        max_steps, progress, spl_reference, spl_inflation, record_pedestrians: as in
+            :func:`run_episodes` (``progress`` counts the worlds of all envs).
+
+    Returns:
+        The logs of each env, in env order (world order within each).
+
+    Raises:
+        ValueError: no envs, ``map_names`` of another length, an unknown ``spl_reference``, or
+            policy inputs whose shapes differ between the envs (naming the keys).
+
+    Examples:
+        >>> from tentarl.envs import make_env
+        >>> from tentarl.evaluation import run_episodes_together
+        >>> from tentarl.planners import make_planner
+        >>> envs = [make_env(map=m, num_envs=2, seed=k, max_steps=3, use_depth_camera=False)
+        ...         for k, m in enumerate(["t0s", "m1"])]
+        >>> logs = run_episodes_together(envs, make_planner("dwa", envs[0]), map_names=["t0s", "m1"])
+        >>> [[(e.map, e.steps) for e in env_logs] for env_logs in logs]
+        [[('t0s', 3), ('t0s', 3)], [('m1', 3), ('m1', 3)]]
+    """
+    envs = list(envs)
+    if not envs:
+        raise ValueError("run_episodes_together: give at least one env")
+    names = [""] * len(envs) if map_names is None else list(map_names)
+    if len(names) != len(envs):
+        raise ValueError(f"map_names: {len(names)} names for {len(envs)} envs")
+    if spl_reference not in ("geodesic", "straight"):
+        raise ValueError(f"spl_reference must be 'geodesic' or 'straight', got {spl_reference!r}")
+    limits = []
+    for env in envs:
+        cfg = _base(env).config
+        limits.append(cfg.max_steps if max_steps is None else min(int(max_steps), cfg.max_steps))
+    limit = max(limits)
+    if hasattr(policy, "reset"):
+        try:
+            policy.reset()
+        except TypeError:
+            pass
+    tds = [env.reset() for env in envs]
+    books = [_Episodes(env, td, map_name=name, limit=lim, record_pedestrians=record_pedestrians)
+             for env, td, name, lim in zip(envs, tds, names, limits)]
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        for t in range(limit):
+            tds = _act_together(policy, tds)
+            tds = [env.step(td) for env, td in zip(envs, tds)]  # the root keeps the state at the start of the action
+            for book, td in zip(books, tds):
+                if bool(book.active.any()):
+                    book.after_step(td, t)
+            if progress is not None:
+                progress(t + 1, sum(int((~b.active).sum()) for b in books))
+            if not any(bool(b.active.any()) for b in books):
+                break
+            tds = [step_mdp(td) for td in tds]
+    return [book.logs(spl_reference=spl_reference, spl_inflation=spl_inflation) for book in books]
+
+
 def run_episodes(
     env: Any,
     policy: Callable,
@@ -119,99 +315,9 @@ def run_episodes(
         >>> [(e.outcome, e.steps) for e in logs]
         [('timeout', 3), ('timeout', 3)]
     """
-    base = _base(env)
-    n = base.num_envs
-    cfg = base.config
-    limit = cfg.max_steps if max_steps is None else min(int(max_steps), cfg.max_steps)
-    dt = float(cfg.action_duration)
-    tolerance = float(cfg.goal_tolerance)
-    if hasattr(policy, "reset"):
-        try:
-            policy.reset()
-        except TypeError:
-            pass
-    td = env.reset()
-    pose = td.get("robot_pose").to(torch.float64).cpu()
-    goal = td.get("goal").to(torch.float64).cpu()
-    positions: list[list[tuple[float, float]]] = [[(float(p[0]), float(p[1]))] for p in pose]
-    ped_dist: list[list[float]] = [[] for _ in range(n)]
-    steps = [0] * n
-    outcome: list[str | None] = [None] * n
-    causes: list[tuple[str, ...]] = [()] * n
-    closing: list[tuple[float, float] | None] = [None] * n
-    path = [0.0] * n
-    active = torch.ones(n, dtype=torch.bool)
-    tracks: list[list[tuple[tuple[float, float], ...]]] = [[] for _ in range(n)]
-
-    def record(state: Any, worlds: list[int]) -> None:
-        xy = state.get("pedestrians")[..., :2].to(torch.float64).cpu()
-        xy = torch.where(state.get("pedestrians_active").cpu()[..., None], xy, math.nan)
-        for i in worlds:
-            tracks[i].append(tuple((float(x), float(y)) for x, y in xy[i].tolist()))
-
-    if record_pedestrians:
-        record(td, list(range(n)))
-    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
-        for t in range(limit):
-            td = policy(td)
-            td = env.step(td)  # the root keeps the state at the start of the action
-            nxt = td.get("next")
-            done = nxt.get("done").reshape(n).cpu()
-            ended = {k: nxt.get(("metrics", k)).reshape(n).cpu() for k in OUTCOMES + FAILURE_CAUSES}
-            p = nxt.get("robot_pose").cpu()
-            closest = nxt.get(("metrics", "closest_pedestrian")).reshape(n).cpu()
-            length = nxt.get(("metrics", "path_length")).reshape(n).cpu()
-            if record_pedestrians:
-                record(nxt, torch.nonzero(active).view(-1).tolist())
-            speeds: Any = _UNSET
-            for i in torch.nonzero(active).view(-1).tolist():
-                steps[i] = t + 1
-                positions[i].append((float(p[i, 0]), float(p[i, 1])))
-                d = float(closest[i])
-                ped_dist[i].append(d if not math.isnan(d) else math.inf)
-                path[i] = float(length[i])
-                if bool(done[i]) or t + 1 == limit:
-                    # the env's outcome; an episode still running at the evaluation's own step
-                    # limit is a timeout
-                    outcome[i] = next((k for k in OUTCOMES if bool(ended[k][i])), "timeout")
-                    if outcome[i] == "failure":
-                        causes[i] = tuple(k for k in FAILURE_CAUSES if bool(ended[k][i]))
-                        if "pedestrian" in causes[i]:
-                            if speeds is _UNSET:  # once per step, for all worlds
-                                speeds = closing_speeds(td, base.primitives.actions)
-                            if speeds is not None:
-                                closing[i] = (float(speeds[0][i]), float(speeds[1][i]))
-                    active[i] = False
-            if progress is not None:
-                progress(t + 1, int((~active).sum()))
-            if not bool(active.any()):
-                break
-            td = step_mdp(td)
-    if spl_reference == "geodesic":
-        from tentarl.evaluation.geodesic import shortest_path_lengths
-
-        specs = base.maps
-        reference = [0.0] * n
-        for spec in {id(m): m for m in specs}.values():  # one raster per distinct map
-            worlds = [i for i in range(n) if specs[i] is spec]
-            lengths = shortest_path_lengths(spec, pose[worlds, :2].numpy(), goal[worlds].numpy(),
-                                            inflation=spl_inflation)
-            for i, length in zip(worlds, lengths.tolist()):
-                reference[i] = length
-    elif spl_reference == "straight":
-        reference = [float((goal[i] - pose[i, :2]).norm()) for i in range(n)]
-    else:
-        raise ValueError(f"spl_reference must be 'geodesic' or 'straight', got {spl_reference!r}")
-    logs = []
-    for i in range(n):
-        logs.append(EpisodeLog(
-            outcome=outcome[i] or "timeout", causes=causes[i], steps=steps[i], dt=dt, path_length=path[i],
-            shortest_path=max(reference[i] - tolerance, 0.0), pedestrian_distance=tuple(ped_dist[i]),
-            map=map_name, episode=i, positions=tuple(positions[i]),
-            goal=(float(goal[i, 0]), float(goal[i, 1])), pedestrian_tracks=tuple(tracks[i]),
-            pedestrian_closing=closing[i],
-        ))
-    return logs
+    return run_episodes_together([env], policy, map_names=[map_name], max_steps=max_steps, progress=progress,
+                                 spl_reference=spl_reference, spl_inflation=spl_inflation,
+                                 record_pedestrians=record_pedestrians)[0]
 
 
 def evaluate_maps(
@@ -220,23 +326,34 @@ def evaluate_maps(
     *,
     episodes: int,
     seed: int = 0,
+    seeds: Sequence[int] | None = None,
     max_steps: int | None = None,
     env_options: dict[str, Any] | None = None,
+    maps_at_once: int = 1,
     log: Callable[[str], None] | None = None,
 ) -> dict[str, list[EpisodeLog]]:
     """``episodes`` episodes of ``source`` on each map (one env of ``episodes`` worlds per map).
 
-    The env of map number ``k`` is seeded with ``seed + k``, so every policy meets the same
-    starts, goals and pedestrian draws for a given seed.
+    The env of map number ``k`` is seeded with ``seed + k`` (or ``seeds[k]``), so every policy
+    meets the same starts, goals and pedestrian draws for a given seed.
 
     Args:
         source: the policy (see :func:`tentarl.evaluation.policies.resolve_policy`).
         maps: map names (or YAML paths).
         episodes: episodes (= parallel worlds) per map.
         seed: base seed.
+        seeds: the seed of each map's env instead of ``seed + k`` (one per map): a part of a
+            suite evaluated with the seeds its maps have in the whole suite meets the same draws.
         max_steps: episode step limit (default: the env config's, 2,000 as the authors).
         env_options: extra :func:`tentarl.envs.make_env` options.
+        maps_at_once: this many maps run side by side with one policy call per step for all
+            of them (:func:`run_episodes_together`): the same episodes, fewer and larger policy
+            calls (what a batched planner such as TEB needs to be affordable on a suite).
         log: called with one line per map when it is done.
+
+    Raises:
+        ValueError: ``episodes`` or ``maps_at_once`` not an int >= 1, no maps, a bad
+            ``max_steps``, ``seeds`` of another length than ``maps``.
 
     Examples:
         >>> from tentarl.evaluation import evaluate_maps, resolve_policy
@@ -247,26 +364,39 @@ def evaluate_maps(
     """
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"episodes must be an int >= 1, got {episodes!r}")
+    if isinstance(maps_at_once, bool) or not isinstance(maps_at_once, int) or maps_at_once < 1:
+        raise ValueError(f"maps_at_once must be an int >= 1, got {maps_at_once!r}")
     if not maps:
         raise ValueError("maps: at least one map is needed")
+    if seeds is None:
+        seeds = [seed + k for k in range(len(maps))]
+    elif len(seeds) != len(maps):
+        raise ValueError(f"seeds: {len(seeds)} seeds for {len(maps)} maps")
     opts = dict(env_options or {})
     if max_steps is not None:
         if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
             raise ValueError(f"max_steps must be an int >= 1 or null, got {max_steps!r}")
         opts["max_steps"] = max_steps
     out: dict[str, list[EpisodeLog]] = {}
-    for k, name in enumerate(maps):
+    for first in range(0, len(maps), maps_at_once):
+        chunk = list(maps[first:first + maps_at_once])
+        labels = [name if isinstance(name, str) else getattr(name, "name", str(name)) for name in chunk]
         tic = time.monotonic()
-        env = source.make_env(name, num_envs=episodes, seed=seed + k, **opts)
+        envs: list[Any] = []
         try:
-            policy = source.make_policy(env)
-            label = name if isinstance(name, str) else getattr(name, "name", str(name))
-            out[label] = run_episodes(env, policy, map_name=label)
+            for k, name in enumerate(chunk):
+                envs.append(source.make_env(name, num_envs=episodes, seed=int(seeds[first + k]), **opts))
+            policy = source.make_policy(envs[0])
+            logs = run_episodes_together(envs, policy, map_names=labels)
         finally:
-            env.close()
-        if log is not None:
-            logs = out[label]
-            wins = sum(e.success for e in logs)
-            log(f"{source.name} on {label}: {wins}/{len(logs)} successes, "
-                f"{max(e.steps for e in logs)} steps, {time.monotonic() - tic:.1f} s")
+            for env in envs:
+                env.close()
+        seconds = time.monotonic() - tic
+        for label, map_logs in zip(labels, logs):
+            out[label] = map_logs
+            if log is not None:
+                wins = sum(e.success for e in map_logs)
+                together = f" ({len(chunk)} maps together)" if len(chunk) > 1 else ""
+                log(f"{source.name} on {label}: {wins}/{len(map_logs)} successes, "
+                    f"{max(e.steps for e in map_logs)} steps, {seconds:.1f} s{together}")
     return out

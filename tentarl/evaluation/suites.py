@@ -140,6 +140,28 @@ class Suite:
         """Family labels in order of first appearance."""
         return list(dict.fromkeys(self.families))
 
+    def only(self, families: Sequence[str]) -> tuple[Suite, list[int]]:
+        """The maps of ``families`` as a suite of their own, and their indices in this one.
+
+        The indices give each map the seed it has in a run of the whole suite (``seed + index``).
+
+        Raises:
+            ValueError: a family the suite does not have (naming it).
+
+        Examples:
+            >>> from tentarl.evaluation.suites import load_suite
+            >>> part, index = load_suite("procedural").only(["crowd"])
+            >>> len(part.maps), index[:2], part.family_names
+            (20, [100, 101], ['crowd'])
+        """
+        unknown = [f for f in families if f not in self.families]
+        if unknown:
+            raise ValueError(f"families: {unknown!r} not in suite {self.name!r} (its families: {self.family_names})")
+        index = [k for k, f in enumerate(self.families) if f in families]
+        part = dataclasses.replace(self, maps=tuple(self.maps[k] for k in index),
+                                   families=tuple(self.families[k] for k in index))
+        return part, index
+
 
 def _suite_dir() -> Path:
     try:

@@ -188,8 +188,11 @@ def nearest_distance(probes: torch.Tensor, points: torch.Tensor) -> torch.Tensor
     probes = probes.expand(*lead, *probes.shape[-2:])
     points = points.expand(*lead, *points.shape[-2:])
     with torch.no_grad():
-        d2 = (probes.detach()[..., :, None, :] - points[..., None, :, :]).square().sum(-1)  # [..., P, B]
-        idx = d2.argmin(-1)  # [..., P]
+        # per coordinate: the same sums as ((p - q) ** 2).sum(-1), without the [..., P, B, 2] tensor
+        p = probes.detach()
+        dx = p[..., :, None, 0] - points[..., None, :, 0]
+        dy = p[..., :, None, 1] - points[..., None, :, 1]
+        idx = (dx * dx + dy * dy).argmin(-1)  # [..., P]
     nearest = points.gather(-2, idx[..., None].expand(*idx.shape, 2))
     return (probes - nearest).square().sum(-1).clamp_min(1e-12).sqrt()
 
