@@ -45,6 +45,10 @@ def test_the_dynamic_families_have_their_own_mean_row(tmp_path):
     lines = markdown(table).splitlines()
     assert lines[-2] == "| mean of IQMs, dynamic (corridor) | 0.80 | 0.20 |"
     assert lines[-1] == "| mean of IQMs | 0.50 | 0.60 |"
+    part = compare_policies({"a": run("a2", 0.8, 0.2), "teb": run("teb", 0.4, 0.0)}, families=["corridor"])
+    assert part["families"] == ["corridor"] and part["cells"]["teb"]["corridor"]["iqm"] == pytest.approx(0.4)
+    with pytest.raises(ValueError, match=r"'c' has no results for the families \['rooms'\]"):
+        compare_policies({"a": run("a3", 0.8, 0.2), "c": [_suite(tmp_path / "c", [0.5] * 3)]}, families=["rooms"])
     static = compare_policies({"a": [_suite(tmp_path / "static", [1.0, 0.5], family="rooms")]})
     assert static["dynamic_families"] == [] and "dynamic" not in markdown(static)
 

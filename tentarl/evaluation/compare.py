@@ -48,37 +48,48 @@ __all__ = ["compare_policies", "markdown", "plot", "parse_policy_args", "main"]
 
 
 def compare_policies(runs: Mapping[str, Sequence[str | Path]], *, metric: str = "success_rate", reps: int = 2000,
-                     seed: int = 0) -> dict[str, Any]:
+                     seed: int = 0, families: Sequence[str] | None = None) -> dict[str, Any]:
     """Per-family IQM and interval of ``metric`` for each policy of ``runs`` (name -> its folders).
+
+    ``families`` keeps only these families (each policy must have them): a planner measured on
+    part of a suite (``tentarl-eval ... families=[...]``) is then compared with the policies
+    measured on all of it, on the same worlds.
 
     Returns:
         ``{"metric", "families": [...], "policies": [...], "cells": {policy: {family: row}},
         "runs": {policy: number of folders}}``; a row has ``iqm``, ``iqm_lo``, ``iqm_hi`` and ``mean``.
 
     Raises:
-        ValueError: no policies, policies on different suites or worlds, or what
-            :func:`~tentarl.evaluation.aggregate.aggregate_runs` refuses (naming the folder).
+        ValueError: no policies, policies on different suites or worlds, a policy without one
+            of ``families``, or what :func:`~tentarl.evaluation.aggregate.aggregate_runs`
+            refuses (naming the folder).
     """
     if not runs:
         raise ValueError("compare: give at least one policy as NAME=FOLDER[,FOLDER...]")
     cells: dict[str, dict[str, dict[str, Any]]] = {}
-    families: list[str] = []
+    keep = None if families is None else list(families)
+    order: list[str] = []  # the families in order of first appearance
     worlds: dict[str, list[tuple[str, int]]] = {}
     for name, folders in runs.items():
         rows = aggregate_runs(list(folders), metrics=[metric], reps=reps, seed=seed)
+        if keep is not None:
+            missing = [f for f in keep if f not in {r["family"] for r in rows}]
+            if missing:
+                raise ValueError(f"compare: {name!r} has no results for the families {missing}")
+            rows = [r for r in rows if r["family"] in keep]
         cells[name] = {r["family"]: r for r in rows}
         worlds[name] = [(r["family"], r["tasks"]) for r in rows]
         for r in rows:
-            if r["family"] not in families:
-                families.append(r["family"])
+            if r["family"] not in order:
+                order.append(r["family"])
     first = next(iter(worlds))
     for name, w in worlds.items():
         if w != worlds[first]:
             raise ValueError(f"compare: {name!r} was evaluated on other families or worlds than {first!r}: {w} vs {worlds[first]}")
     from tentarl.sim.worlds import FAMILIES
 
-    dynamic = [f for f in families if f in FAMILIES and FAMILIES[f].dynamic]
-    return {"metric": metric, "families": families, "dynamic_families": dynamic, "policies": list(runs),
+    dynamic = [f for f in order if f in FAMILIES and FAMILIES[f].dynamic]
+    return {"metric": metric, "families": order, "dynamic_families": dynamic, "policies": list(runs),
             "cells": cells, "runs": {name: len(folders) for name, folders in runs.items()}}
 
 
@@ -155,20 +166,26 @@ def parse_policy_args(items: Sequence[str]) -> dict[str, list[str]]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m tentarl.evaluation.compare NAME=FOLDER[,FOLDER...]... [--metric M] [--out DIR] [--plot]``; exit 2 on bad input."""
+    """``python -m tentarl.evaluation.compare NAME=FOLDER[,FOLDER...]... [--metric M] [--families F,G] [--out DIR] [--plot]``; exit 2 on bad input."""
     parser = argparse.ArgumentParser(prog="python -m tentarl.evaluation.compare",
                                      description="Policies side by side on one suite (per-family IQM, 95% CI).")
     parser.add_argument("policies", nargs="+", help="NAME=FOLDER[,FOLDER...] (one eval folder per training seed)")
     parser.add_argument("--metric", default="success_rate")
     parser.add_argument("--reps", type=int, default=2000)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--families", default=None,
+                        help="comma-separated families to keep (e.g. corridor,office,crowd; default: all)")
     parser.add_argument("--out", default=None, help="folder for compare.md, compare.json (and compare.png)")
     parser.add_argument("--plot", action="store_true", help="also draw compare.png (needs --out)")
     args = parser.parse_args(argv)
     try:
         if args.plot and not args.out:
             raise ValueError("compare: --plot needs --out")
-        table = compare_policies(parse_policy_args(args.policies), metric=args.metric, reps=args.reps, seed=args.seed)
+        families = None if args.families is None else [f for f in args.families.split(",") if f]
+        if families is not None and not families:
+            raise ValueError(f"compare: --families names no family: {args.families!r}")
+        table = compare_policies(parse_policy_args(args.policies), metric=args.metric, reps=args.reps, seed=args.seed,
+                                 families=families)
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)  # the messages name their source (compare:, aggregate:, a folder)
         return 2
