@@ -62,7 +62,7 @@ def test_no_yaml_copy_of_the_defaults():
     (["env.max_steps=0"], r"env.max_steps must be a positive int"),
     (["ppo=turbo"], r"ppo/turbo"),
     (["recipe=nope"], r"recipe/nope"),
-    (["protocol=nope"], r"protocol/nope.*worlds worlds_social"),
+    (["protocol=nope"], r"protocol/nope.*worlds worlds_patrol worlds_social"),
 ])
 def test_type_key_and_range_errors_name_the_value(overrides, match):
     with pytest.raises(ConfigError, match=match):
@@ -105,6 +105,19 @@ def test_protocol_worlds_social_changes_only_the_walkers_the_reward_and_the_maps
     # a later override still wins over the protocol
     assert load_config(["recipe=tentabot_fc", "protocol=worlds_social", "env.personal_space_weight=0.3"]
                        ).env.personal_space_weight == 0.3
+
+
+def test_protocol_worlds_patrol_only_adds_the_patrol_family():
+    """``protocol=worlds_patrol`` is the command its run was trained with (the eighth family added)."""
+    from tentarl.sim.worlds import FAMILIES
+
+    worlds = load_config(["recipe=tentabot_fc", "protocol=worlds"])
+    patrol = load_config(["recipe=tentabot_fc", "protocol=worlds_patrol"])
+    assert patrol.curriculum.worlds.families == (*worlds.curriculum.worlds.families, "patrol")
+    assert set(patrol.curriculum.worlds.families) == set(FAMILIES)
+    assert patrol == load_config(["recipe=tentabot_fc", "protocol=worlds", "protocol_name=worlds_patrol",
+                                  "curriculum.worlds.families=[clutter,corridor,rooms,office,dead_end,crowd,museum,patrol]"])
+    assert patrol.run_dir == "runs/tentabot_fc-worlds_patrol-seed0"
 
 
 # ------------------------------------------------------------------------------ run folders
