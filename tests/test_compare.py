@@ -47,6 +47,7 @@ def test_the_dynamic_families_have_their_own_mean_row(tmp_path):
     assert lines[-1] == "| mean of IQMs | 0.50 | 0.60 |"
     part = compare_policies({"a": run("a2", 0.8, 0.2), "teb": run("teb", 0.4, 0.0)}, families=["corridor"])
     assert part["families"] == ["corridor"] and part["cells"]["teb"]["corridor"]["iqm"] == pytest.approx(0.4)
+    assert "dynamic" not in markdown(part)  # only dynamic families: the last row says it already
     with pytest.raises(ValueError, match=r"'c' has no results for the families \['rooms'\]"):
         compare_policies({"a": run("a3", 0.8, 0.2), "c": [_suite(tmp_path / "c", [0.5] * 3)]}, families=["rooms"])
     static = compare_policies({"a": [_suite(tmp_path / "static", [1.0, 0.5], family="rooms")]})

@@ -96,7 +96,7 @@ def compare_policies(runs: Mapping[str, Sequence[str | Path]], *, metric: str = 
 def markdown(table: Mapping[str, Any]) -> str:
     """The comparison as a markdown table: a row per family (IQM [95% CI]) and the means of the IQMs.
 
-    The means: over the dynamic families (a row only where the table has any) and over all.
+    The means: over the dynamic families (a row only where the table has static ones too) and over all.
     """
     policies = table["policies"]
     head = "| family | " + " | ".join(f"{p} ({table['runs'][p]} run{'s' if table['runs'][p] > 1 else ''})"
@@ -110,7 +110,7 @@ def markdown(table: Mapping[str, Any]) -> str:
         return f"| {label} | " + " | ".join(f"{m:.2f}" for m in means) + " |"
 
     dynamic = table.get("dynamic_families", [])
-    if dynamic:
+    if dynamic and list(dynamic) != list(table["families"]):  # else it is the last row again
         lines.append(mean_row(f"mean of IQMs, dynamic ({', '.join(dynamic)})", dynamic))
     lines.append(mean_row("mean of IQMs", table["families"]))
     return "\n".join(lines)
