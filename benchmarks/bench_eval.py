@@ -2,8 +2,9 @@
 
 Runs :func:`tentarl.evaluation.evaluate_maps` for each policy on the same maps, once per
 ``maps_at_once`` value, and prints the seconds, the episode steps per second (worlds x steps
-recorded) and whether the episodes equal those of the first setting (they should: each map keeps
-its own env, seed and draws). The default maps are the first test worlds of the three dynamic
+recorded) and whether the episodes equal those of the first setting bit for bit (each map keeps
+its own env, seed and draws, so they start the same; a batch of another size can round
+differently, and a long TEB episode then parts by centimetres). The default maps are the first test worlds of the three dynamic
 families of ``procedural``, with a short step limit.
 
 ::

@@ -14,7 +14,11 @@ MAPS = ["corridor/1000001@0.5", "t0s", "crowd/1000002@0.75"]
 
 @pytest.mark.parametrize("policy, overrides", [("dwa", None), ("teb", {"iterations": 3})])
 def test_maps_side_by_side_record_the_same_episodes_as_one_at_a_time(policy, overrides):
-    """One policy call for the worlds of three envs gives each env the actions it gets alone."""
+    """One policy call for the worlds of three envs gives each env the actions it gets alone.
+
+    Exactly, over these 12 steps; over long TEB episodes a batch of another size can round
+    differently (docs/benchmarks.md), which a test of a few steps does not reach.
+    """
     source = resolve_policy(policy, planner_overrides=overrides)
     alone = evaluate_maps(source, MAPS, episodes=2, seed=5, max_steps=12)
     together = evaluate_maps(source, MAPS, episodes=2, seed=5, max_steps=12, maps_at_once=2)

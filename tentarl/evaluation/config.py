@@ -55,8 +55,9 @@ class EvalConfig:
             the families that matter and compared world by world.
         maps_at_once: run this many maps side by side with one policy call per step for all
             of them (:func:`~tentarl.evaluation.runner.run_episodes_together`; the same
-            episodes, fewer and larger policy calls: TEB's batched band optimisation is then
-            about 2x cheaper per world on the 2-core machine, docs/benchmarks.md).
+            starts, goals and walkers, the same actions up to floating-point rounding, fewer
+            and larger policy calls: TEB's evaluation is then about 3x faster on the 2-core
+            machine, docs/benchmarks.md). Published figures use 1 unless said otherwise.
 
     Examples:
         >>> from tentarl.evaluation.config import EvalConfig

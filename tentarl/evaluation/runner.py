@@ -210,11 +210,15 @@ def run_episodes_together(
     Every env is reset once, then all are stepped together until every world of every env has
     ended its first episode; at each step the policy sees the worlds of all envs as one batch
     (the keys it reads, concatenated env after env) and each env gets its own rows of the
-    action. Each env keeps its own seed, maps and draws, so a policy that acts on each world
-    independently of the others (the planners; a learned policy up to the last bits of a
-    batched matrix product) records the same episodes as :func:`run_episodes` one env at a
-    time, in a fraction of the policy calls. That is what makes the batched TEB band
-    optimisation affordable on a suite of many maps.
+    action. Each env keeps its own seed, maps and draws, so every world meets the start, goal
+    and walkers it meets in :func:`run_episodes` one env at a time, and a policy that acts on
+    each world independently of the others (the planners, a learned policy) takes the same
+    actions up to floating-point rounding: a batch of 5 rows and one of 100 can take different
+    vector paths through the same kernels (seen with TEB: the last world of a 5-world env
+    parted from its one-at-a-time episode by a few centimetres after 20-40 steps; DWA and
+    short TEB episodes agree exactly). So the episodes are equivalent draws of the same test,
+    not bit-identical ones, in a fraction of the policy calls. That is what makes the batched
+    TEB band optimisation affordable on a suite of many maps.
 
     Args:
         envs: :class:`tentarl.envs.NavigationEnv` s (or ``TransformedEnv`` s around them) with
@@ -347,8 +351,9 @@ def evaluate_maps(
         max_steps: episode step limit (default: the env config's, 2,000 as the authors).
         env_options: extra :func:`tentarl.envs.make_env` options.
         maps_at_once: this many maps run side by side with one policy call per step for all
-            of them (:func:`run_episodes_together`): the same episodes, fewer and larger policy
-            calls (what a batched planner such as TEB needs to be affordable on a suite).
+            of them (:func:`run_episodes_together`): the same starts, goals and walkers, the
+            same actions up to floating-point rounding, fewer and larger policy calls (what a
+            batched planner such as TEB needs to be affordable on a suite).
         log: called with one line per map when it is done.
 
     Raises:
