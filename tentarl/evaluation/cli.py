@@ -48,7 +48,7 @@ def run_evaluation(config: Any, *, echo: Any = print) -> dict[str, Any]:
     from tentarl.evaluation.metrics import summarize
     from tentarl.evaluation.policies import resolve_policy
     from tentarl.evaluation.report import format_table, plot_episodes, plot_rates, write_csv, write_json
-    from tentarl.evaluation.runner import evaluate_maps
+    from tentarl.evaluation.runner import evaluate_maps, map_seeds
 
     if config.threads is not None:
         torch.set_num_threads(config.threads)
@@ -70,7 +70,7 @@ def run_evaluation(config: Any, *, echo: Any = print) -> dict[str, Any]:
     seeds = None
     if suite is not None and config.families is not None:  # each map keeps its seed of the whole suite
         suite, index = suite.only(config.families)
-        seeds = [config.seed + k for k in index]
+        seeds = map_seeds(config.seed, index)
     maps = {m.name: m for m in suite.maps} if suite is not None else {m: m for m in config.maps}
     logs = evaluate_maps(source, list(maps.values()), episodes=episodes, seed=config.seed, seeds=seeds,
                          max_steps=config.max_steps, maps_at_once=config.maps_at_once, log=echo)

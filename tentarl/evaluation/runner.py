@@ -27,7 +27,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 from tentarl.evaluation.metrics import FAILURE_CAUSES, OUTCOMES, EpisodeLog
 from tentarl.evaluation.policies import PolicySource
 
-__all__ = ["run_episodes", "run_episodes_together", "evaluate_maps", "closing_speeds"]
+__all__ = ["run_episodes", "run_episodes_together", "evaluate_maps", "map_seeds", "closing_speeds"]
 
 
 _UNSET = object()
@@ -86,7 +86,7 @@ class _Episodes:
     """The record of one env's first episode per world, step by step (:func:`run_episodes_together`)."""
 
     def __init__(self, env: Any, td: Any, *, map_name: str, limit: int, record_pedestrians: bool) -> None:
-        self.env, self.base, self.map_name, self.limit = env, _base(env), map_name, limit
+        self.base, self.map_name, self.limit = _base(env), map_name, limit
         n = self.n = self.base.num_envs
         self.pose = td.get("robot_pose").to(torch.float64).cpu()
         self.goal = td.get("goal").to(torch.float64).cpu()
@@ -166,10 +166,6 @@ class _Episodes:
         ) for i in range(n)]
 
 
-# read by a planner to tell a restarted episode (tentarl.planners.base.reset_worlds)
-_RESET_KEYS = ("is_init", ("metrics", "step_count"))
-
-
 def _act_together(policy: Callable, tds: list[Any]) -> list[Any]:
     """One call of ``policy`` for the worlds of all ``tds``; writes each its ``"action"`` rows."""
     if len(tds) == 1:
@@ -177,7 +173,9 @@ def _act_together(policy: Callable, tds: list[Any]) -> list[Any]:
     keys = list(getattr(policy, "in_keys", None) or [])
     if not keys:
         raise ValueError(f"maps_at_once > 1 needs a policy with in_keys (a tensordict module), got {type(policy).__name__}")
-    keys += [k for k in _RESET_KEYS if k not in keys]
+    from tentarl.planners.base import RESET_KEYS  # what a planner reads to tell a restarted episode
+
+    keys += [k for k in RESET_KEYS if k not in keys]
     parts = [td.select(*keys, strict=False) for td in tds]
     try:
         joint = torch.cat(parts, 0)
@@ -192,6 +190,17 @@ def _act_together(policy: Callable, tds: list[Any]) -> list[Any]:
         td.set("action", action[first:first + n].to(td.device))
         first += n
     return tds
+
+
+def map_seeds(seed: int, indices: Sequence[int]) -> list[int]:
+    """The env seed of each map, by its index in the full map list: ``seed + index``.
+
+    Examples:
+        >>> from tentarl.evaluation.runner import map_seeds
+        >>> map_seeds(3, [0, 1, 5])
+        [3, 4, 8]
+    """
+    return [int(seed) + int(k) for k in indices]
 
 
 def run_episodes_together(
@@ -374,7 +383,7 @@ def evaluate_maps(
     if not maps:
         raise ValueError("maps: at least one map is needed")
     if seeds is None:
-        seeds = [seed + k for k in range(len(maps))]
+        seeds = map_seeds(seed, range(len(maps)))
     elif len(seeds) != len(maps):
         raise ValueError(f"seeds: {len(seeds)} seeds for {len(maps)} maps")
     opts = dict(env_options or {})

@@ -41,6 +41,11 @@ __all__ = [
     "check_nonnegative",
 ]
 
+#: the keys :func:`reset_worlds` reads to tell a restarted episode (``InitTracker``'s, the env's)
+IS_INIT = "is_init"
+STEP_COUNT = ("metrics", "step_count")
+RESET_KEYS = (IS_INIT, STEP_COUNT)
+
 LIDAR_POINTS = ("sensors", "lidar_points")
 LIDAR_VALID = ("sensors", "lidar_valid")
 
@@ -127,10 +132,10 @@ def reset_worlds(tensordict: TensorDictBase) -> torch.Tensor | None:
         [True, False]
     """
     batch = tensordict.batch_size
-    is_init = tensordict.get("is_init", None)
+    is_init = tensordict.get(IS_INIT, None)
     if is_init is not None:
         return is_init.reshape(*batch, -1).any(-1)
-    steps = tensordict.get(("metrics", "step_count"), None)
+    steps = tensordict.get(STEP_COUNT, None)
     if steps is not None:
         return steps.reshape(*batch, -1)[..., 0] == 0
     return None
