@@ -24,7 +24,7 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import IO, Any
 
-__all__ = ["atomic_write", "atomic_write_json", "json_safe"]
+__all__ = ["atomic_write", "atomic_write_json", "atomic_write_text", "json_safe"]
 
 
 def atomic_write(path: str | os.PathLike, write: Callable[[IO[bytes]], None]) -> Path:
@@ -71,6 +71,19 @@ def atomic_write(path: str | os.PathLike, write: Callable[[IO[bytes]], None]) ->
             os.remove(tmp)
         raise
     return path
+
+
+def atomic_write_text(text: str, path: str | os.PathLike) -> Path:
+    """Writes ``text`` (UTF-8) to ``path`` with :func:`atomic_write`: the whole text or the old file.
+
+    Examples:
+        >>> import os, tempfile
+        >>> from tentarl.files import atomic_write_text
+        >>> atomic_write_text("| a |\\n", os.path.join(tempfile.mkdtemp(), "t.md")).read_text()
+        '| a |\\n'
+    """
+    data = text.encode("utf-8")
+    return atomic_write(path, lambda f: f.write(data))
 
 
 def json_safe(value: Any) -> Any:

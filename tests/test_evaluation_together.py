@@ -56,6 +56,28 @@ def test_run_episodes_together_names_its_bad_input():
         env.close()
 
 
+def test_a_policy_reset_that_fails_is_not_swallowed():
+    from tentarl.envs import make_env
+    from tentarl.planners import make_planner
+
+    class NeedsArgument:
+        def __init__(self, planner):
+            self.planner = planner
+
+        def reset(self, worlds):  # a reset the runner cannot call: the error must reach the user
+            self.planner.reset()
+
+        def __call__(self, td):
+            return self.planner(td)
+
+    env = make_env(map="t0s", num_envs=1, seed=0, max_steps=2, use_depth_camera=False)
+    try:
+        with pytest.raises(TypeError, match="worlds"):
+            run_episodes_together([env], NeedsArgument(make_planner("dwa", env)))
+    finally:
+        env.close()
+
+
 SUITE = {"name": "tiny", "episodes": 1,
          "worlds": {"families": ["corridor", "rooms"], "first_seed": 1000000, "seeds": 2, "difficulties": [0.5]}}
 

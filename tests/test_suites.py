@@ -73,7 +73,7 @@ def _log(outcome, causes=()):
     return EpisodeLog(outcome=outcome, causes=causes, steps=10, dt=0.15, path_length=4.0, shortest_path=4.0)
 
 
-def test_family_rows_split_pedestrian_and_static_failures(tmp_path):
+def test_family_rows_split_pedestrian_and_static_failures(tmp_path, monkeypatch):
     path = tmp_path / "s.yaml"
     path.write_text("episodes: 4\ngroups: {corridor: [corridor/1000001, corridor/1000002], office: [office/1000001]}")
     suite = load_suite(path)
@@ -91,6 +91,19 @@ def test_family_rows_split_pedestrian_and_static_failures(tmp_path):
     assert [r["static_failure_rate"] for r in doc["maps"]] == [0.0, 0.5, 0.0]  # per world too (aggregate reads it)
     assert "| corridor | 2 | 4 |" in (tmp_path / "run" / "families.md").read_text()
     assert out["families"][0]["family"] == "corridor"
+    # the files are replaced whole: a rewrite whose move fails (a full disk, a kill) leaves the
+    # previous files as they were, and no temporary file
+    before = (tmp_path / "run" / "suite.json").read_text()
+
+    def failing_replace(src, dst):
+        raise OSError("disk full")
+
+    monkeypatch.setattr("tentarl.files.os.replace", failing_replace)
+    with pytest.raises(OSError, match="disk full"):
+        write_suite_results(suite, {"office/1000001": logs["office/1000001"]}, tmp_path / "run", policy="p")
+    monkeypatch.undo()
+    assert (tmp_path / "run" / "suite.json").read_text() == before
+    assert sorted(f.name for f in (tmp_path / "run").iterdir()) == ["families.md", "suite.json"]
 
 
 def test_iqm_and_stratified_bootstrap():

@@ -38,6 +38,8 @@ from typing import Any
 
 import numpy as np
 
+from tentarl.files import atomic_write_text
+
 __all__ = ["iqm", "stratified_bootstrap_ci", "aggregate_scores", "aggregate_runs", "main", "METRICS"]
 
 #: Per-map metrics aggregated by default (higher is better for success and SPL).
@@ -221,8 +223,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.out:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
-        (out / "aggregate.json").write_text(json.dumps(rows, indent=1))
-        (out / "aggregate.md").write_text(text + "\n")
+        atomic_write_text(json.dumps(rows, indent=1), out / "aggregate.json")
+        atomic_write_text(text + "\n", out / "aggregate.md")
     return 0
 
 

@@ -43,6 +43,7 @@ from pathlib import Path
 from typing import Any
 
 from tentarl.evaluation.aggregate import aggregate_runs
+from tentarl.files import atomic_write_text
 
 __all__ = ["compare_policies", "markdown", "plot", "parse_policy_args", "main"]
 
@@ -194,8 +195,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.out:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
-        (out / "compare.md").write_text(text + "\n")
-        (out / "compare.json").write_text(json.dumps(table, indent=1))
+        atomic_write_text(text + "\n", out / "compare.md")
+        atomic_write_text(json.dumps(table, indent=1), out / "compare.json")
         if args.plot:
             plot(table, out / "compare.png")
     return 0

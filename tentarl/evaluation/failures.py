@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from tentarl.evaluation.metrics import EpisodeLog
+from tentarl.files import atomic_write_text
 
 __all__ = ["KINDS", "failure_kind", "plot_failure", "failure_gallery", "main"]
 
@@ -189,7 +190,7 @@ def failure_gallery(
     lines = [f"Failures of `{source.name}` on suite `{suite.get('suite')}` (first of each kind per {per})", "",
              "| family | kind | world | episode | picture |", "|---|---|---|---|---|"]
     lines += [f"| {m['family']} | {m['kind']} | `{m['world']}` | {m['episode']} | ![]({m['file']}) |" for m in made]
-    (out_dir / "failures.md").write_text("\n".join(lines) + "\n")
+    atomic_write_text("\n".join(lines) + "\n", out_dir / "failures.md")
     return made
 
 

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import io
 import json
 import math
 from collections.abc import Mapping, Sequence
@@ -31,7 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from tentarl.evaluation.metrics import EpisodeLog
-from tentarl.files import atomic_write_json
+from tentarl.files import atomic_write_json, atomic_write_text
 
 __all__ = ["COLUMNS", "format_table", "markdown_table", "write_csv", "read_csv", "write_json", "plot_rates",
            "plot_episodes", "plot_episode_grid", "load_episode_logs", "main"]
@@ -101,12 +102,12 @@ def write_csv(rows: Sequence[Mapping[str, Any]], path: str | Path) -> Path:
     """Writes the rows with :data:`COLUMNS` (NaN as empty cells); returns the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(COLUMNS), extrasaction="ignore")
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: ("" if isinstance(r.get(k), float) and math.isnan(r[k]) else r.get(k)) for k in COLUMNS})
-    return path
+    buffer = io.StringIO(newline="")
+    w = csv.DictWriter(buffer, fieldnames=list(COLUMNS), extrasaction="ignore")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: ("" if isinstance(r.get(k), float) and math.isnan(r[k]) else r.get(k)) for k in COLUMNS})
+    return atomic_write_text(buffer.getvalue(), path)
 
 
 def read_csv(path: str | Path) -> list[dict[str, Any]]:

@@ -268,11 +268,8 @@ def run_episodes_together(
         cfg = _base(env).config
         limits.append(cfg.max_steps if max_steps is None else min(int(max_steps), cfg.max_steps))
     limit = max(limits)
-    if hasattr(policy, "reset"):
-        try:
-            policy.reset()
-        except TypeError:
-            pass
+    if callable(getattr(policy, "reset", None)):  # a planner's per-run state (Planner.reset takes no argument)
+        policy.reset()
     tds = [env.reset() for env in envs]
     books = [_Episodes(env, td, map_name=name, limit=lim, record_pedestrians=record_pedestrians)
              for env, td, name, lim in zip(envs, tds, names, limits)]

@@ -50,6 +50,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from tentarl.files import atomic_write_text
 from tentarl.sim.maps import MapSpec, Region
 
 __all__ = ["Suite", "SuiteConfig", "WorldsConfig", "list_suites", "suite_path", "load_suite", "widen_regions", "run_suite", "family_rows", "read_suite_results",
@@ -419,13 +420,13 @@ def write_suite_results(suite: Suite, logs: Mapping[str, Sequence[Any]], output_
     map_rows = [{"policy": policy, "map": n, "family": fam_of.get(n, ""), **summarize(eps)} for n, eps in logs.items()]
     fam_rows = family_rows(suite, logs, policy=policy)
     doc = {"suite": suite.name, "policy": policy, "maps": map_rows, "families": fam_rows}
-    (out / "suite.json").write_text(json.dumps(doc, indent=1, default=float))
+    atomic_write_text(json.dumps(doc, indent=1, default=float), out / "suite.json")
     lines = [f"Suite `{suite.name}`, policy `{policy}` ({sum(len(v) for v in logs.values())} episodes)", "",
              "| family | worlds | episodes | " + " | ".join(h for _, h in _TABLE) + " |",
              "|---" * (3 + len(_TABLE)) + "|"]
     for r in fam_rows:
         lines.append(f"| {r['family']} | {r['worlds']} | {r['episodes']} | "
                      + " | ".join(_fmt(r[k]) for k, _ in _TABLE) + " |")
-    (out / "families.md").write_text("\n".join(lines) + "\n")
+    atomic_write_text("\n".join(lines) + "\n", out / "families.md")
     return {"maps": map_rows, "families": fam_rows,
             "files": {"suite.json": str(out / "suite.json"), "families.md": str(out / "families.md")}}
