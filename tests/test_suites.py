@@ -149,6 +149,49 @@ def test_aggregate_runs_and_cli(tmp_path, capsys):
     assert "unknown metric 'bogus'" in capsys.readouterr().err
 
 
+def test_aggregate_by_difficulty_splits_each_family_by_the_worlds_names(tmp_path, capsys):
+    rates = [[1, 0, 1, 0], [1, 0.2, 0.8, 0.2]]  # worlds 0, 2 at difficulty 0.25; 1, 3 at 1
+    dirs = []
+    for k, r in enumerate(rates):
+        d = tmp_path / f"s{k}"
+        d.mkdir()
+        rows = [{"map": f"crowd/{1000000 + i}@{0.25 if i % 2 == 0 else 1}", "family": "crowd", "success_rate": x}
+                for i, x in enumerate(r)] + [{"map": "m1", "family": "paper", "success_rate": 1.0}]
+        (d / "suite.json").write_text(json.dumps({"suite": "s", "policy": "x", "maps": rows}))
+        dirs.append(d)
+    rows = aggregate_runs(dirs, metrics=["success_rate"], reps=100, by_difficulty=True)
+    assert [(r["family"], r["difficulty"], r["tasks"]) for r in rows] == [("crowd", 0.25, 2), ("crowd", 1.0, 2)]
+    assert rows[0]["mean"] == pytest.approx(0.95) and rows[1]["mean"] == pytest.approx(0.1)  # m1 has no difficulty: left out
+    assert [r["family"] for r in aggregate_runs(dirs, metrics=["success_rate"], reps=100)] == ["crowd", "paper"]
+    assert aggregate_main([str(d) for d in dirs] + ["--metrics", "success_rate", "--by-difficulty"]) == 0
+    assert "| crowd @0.25 | success_rate |" in capsys.readouterr().out
+    paper = tmp_path / "paper"
+    paper.mkdir()
+    (paper / "suite.json").write_text(json.dumps({"suite": "paper", "maps": [{"map": "m1", "family": "paper",
+                                                                               "success_rate": 1.0}]}))
+    assert aggregate_main([str(paper), "--metrics", "success_rate", "--by-difficulty"]) == 2
+    assert capsys.readouterr().err.startswith(f"error: aggregate: {paper} holds no generated world")
+
+
+def test_families_md_shows_success_by_difficulty(tmp_path):
+    from tentarl.evaluation.metrics import EpisodeLog
+    from tentarl.evaluation.suites import Suite
+    from tentarl.sim.maps import load_map
+    from tentarl.sim.worlds import resolve_world
+
+    names = ["corridor/1000000@0.25", "corridor/1000001@1"]
+    suite = Suite("s", "", 1, (*(resolve_world(n) for n in names), load_map("m1")), ("corridor", "corridor", "paper"))
+    ok = EpisodeLog(outcome="success", steps=10, dt=0.15, path_length=5.0, shortest_path=5.0)
+    hit = EpisodeLog(outcome="failure", causes=("contact", "pedestrian"), steps=3, dt=0.15, path_length=1.0,
+                     shortest_path=5.0)
+    out = write_suite_results(suite, {names[0]: [ok, ok], names[1]: [ok, hit], "m1": [ok]}, tmp_path, policy="p")
+    assert [(r["family"], r["difficulty"], r["success_rate"]) for r in out["difficulties"]] == [
+        ("corridor", 0.25, 1.0), ("corridor", 1.0, 0.5)]
+    text = (tmp_path / "families.md").read_text()
+    assert "| family | 0.25 | 1 |" in text and "| corridor | 1.000 (0.000) | 0.500 (0.500) |" in text
+    assert json.loads((tmp_path / "suite.json").read_text())["difficulties"][1]["pedestrian_rate"] == 0.5
+
+
 def test_tentarl_eval_runs_a_suite_and_names_bad_ones(tmp_path):
     from tentarl.evaluation.cli import evaluate
 

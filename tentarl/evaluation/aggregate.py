@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from tentarl.evaluation.suites import world_difficulty
 from tentarl.files import atomic_write_text
 
 __all__ = ["iqm", "stratified_bootstrap_ci", "aggregate_scores", "aggregate_runs", "main", "METRICS"]
@@ -142,10 +143,13 @@ def _read(folder: str | Path) -> dict[str, Any]:
 
 
 def aggregate_runs(folders: Sequence[str | Path], *, metrics: Sequence[str] = METRICS, reps: int = 2000,
-                   seed: int = 0) -> list[dict[str, Any]]:
+                   seed: int = 0, by_difficulty: bool = False) -> list[dict[str, Any]]:
     """One row per (family, metric) over the runs in ``folders`` (one ``suite.json`` each, same suite).
 
-    The tasks of a family are its maps; every run must hold the same maps.
+    The tasks of a family are its maps; every run must hold the same maps. With
+    ``by_difficulty`` a row is one (family, difficulty, metric), over the family's generated
+    worlds of that difficulty (read from their names, ``family/seed@d``; other maps are left
+    out), and carries ``difficulty``.
 
     Raises:
         ValueError: a folder without ``suite.json``, runs of different suites or map sets, an
@@ -179,10 +183,17 @@ def aggregate_runs(folders: Sequence[str | Path], *, metrics: Sequence[str] = ME
     for m in metrics:
         if m not in docs[0]["maps"][0]:
             raise ValueError(f"aggregate: unknown metric {m!r} (in suite.json: {sorted(docs[0]['maps'][0])})")
-    families = list(dict.fromkeys(fam for _, fam in maps0))
+    groups: dict[tuple[str, float | None], list[str]] = {}
+    for n, fam in maps0:
+        d = world_difficulty(n) if by_difficulty else None
+        if d is not None or not by_difficulty:
+            groups.setdefault((fam, d), []).append(n)
+    if by_difficulty and not groups:
+        raise ValueError(f"aggregate: {folders[0]} holds no generated world (family/seed@d) to split by difficulty")
+    order = {f: i for i, f in enumerate(dict.fromkeys(fam for _, fam in maps0))}
     rows = []
-    for fam in families:
-        names = [n for n, f in maps0 if f == fam]
+    for (fam, difficulty), names in sorted(groups.items(), key=lambda kv: (order[kv[0][0]], kv[0][1] or 0.0)):
+        where = {"family": fam} if difficulty is None else {"family": fam, "difficulty": difficulty}
         for metric in metrics:
             table = np.array([[next(r[metric] for r in d["maps"] if r["map"] == n) for n in names] for d in docs],
                              dtype=float)
@@ -190,7 +201,7 @@ def aggregate_runs(folders: Sequence[str | Path], *, metrics: Sequence[str] = ME
                 table = table[:, ~np.isnan(table).any(axis=0)]
             if table.size == 0:
                 continue
-            rows.append({"suite": docs[0].get("suite"), "policy": docs[0].get("policy"), "family": fam,
+            rows.append({"suite": docs[0].get("suite"), "policy": docs[0].get("policy"), **where,
                          "metric": metric, **aggregate_scores(table, reps=reps, seed=seed)})
     return rows
 
@@ -198,7 +209,8 @@ def aggregate_runs(folders: Sequence[str | Path], *, metrics: Sequence[str] = ME
 def _table(rows: list[dict[str, Any]]) -> str:
     lines = ["| family | metric | IQM | 95% CI | mean | runs | worlds |", "|---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['family']} | {r['metric']} | {r['iqm']:.3f} | [{r['iqm_lo']:.3f}, {r['iqm_hi']:.3f}] | "
+        family = r["family"] if "difficulty" not in r else f"{r['family']} @{r['difficulty']:g}"
+        lines.append(f"| {family} | {r['metric']} | {r['iqm']:.3f} | [{r['iqm_lo']:.3f}, {r['iqm_hi']:.3f}] | "
                      f"{r['mean']:.3f} | {r['runs']} | {r['tasks']} |")
     return "\n".join(lines)
 
@@ -212,11 +224,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--reps", type=int, default=2000)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default=None, help="folder for aggregate.json and aggregate.md")
+    parser.add_argument("--by-difficulty", action="store_true",
+                        help="one row per family and difficulty of the generated worlds (family/seed@d)")
     args = parser.parse_args(argv)
     try:
-        rows = aggregate_runs(args.folders, metrics=args.metrics, reps=args.reps, seed=args.seed)
+        rows = aggregate_runs(args.folders, metrics=args.metrics, reps=args.reps, seed=args.seed,
+                              by_difficulty=args.by_difficulty)
     except ValueError as e:
-        print(f"aggregate: error: {e}", file=sys.stderr)
+        print(f"error: {e}", file=sys.stderr)  # the messages name their source (aggregate:, a folder)
         return 2
     text = _table(rows)
     print(text)

@@ -53,8 +53,8 @@ from typing import Any
 from tentarl.files import atomic_write_text
 from tentarl.sim.maps import MapSpec, Region
 
-__all__ = ["Suite", "SuiteConfig", "WorldsConfig", "list_suites", "suite_path", "load_suite", "widen_regions", "run_suite", "family_rows", "read_suite_results",
-           "write_suite_results"]
+__all__ = ["Suite", "SuiteConfig", "WorldsConfig", "list_suites", "suite_path", "load_suite", "widen_regions", "run_suite", "family_rows", "difficulty_rows", "world_difficulty",
+           "read_suite_results", "write_suite_results"]
 
 
 
@@ -369,6 +369,67 @@ def family_rows(suite: Suite, logs: Mapping[str, Sequence[Any]], *, policy: str 
     return rows
 
 
+def world_difficulty(name: str) -> float | None:
+    """The difficulty of a generated world from its name (``None``: a map that is not one).
+
+    Examples:
+        >>> from tentarl.evaluation.suites import world_difficulty
+        >>> world_difficulty("crowd/1000003@0.75"), world_difficulty("m4")
+        (0.75, None)
+    """
+    from tentarl.sim.worlds import parse_world_name
+
+    try:
+        return parse_world_name(name).difficulty
+    except ValueError:
+        return None
+
+
+def difficulty_rows(suite: Suite, logs: Mapping[str, Sequence[Any]], *, policy: str = "") -> list[dict[str, Any]]:
+    """One summary row per family and difficulty of its generated worlds (``family/seed@d``):
+    where along the difficulty axis a policy breaks. Maps that are not generated worlds (M1-M5,
+    YAML files) have no difficulty and no row.
+
+    Examples:
+        >>> from tentarl.evaluation.metrics import EpisodeLog
+        >>> from tentarl.evaluation.suites import Suite, difficulty_rows
+        >>> from tentarl.sim.worlds import resolve_world
+        >>> names = ["corridor/1000000@0.25", "corridor/1000001@1", "corridor/1000002@0.25"]
+        >>> suite = Suite("s", "", 1, tuple(resolve_world(n) for n in names), ("corridor",) * 3)
+        >>> ok = EpisodeLog(outcome="success", steps=10, dt=0.15, path_length=5.0, shortest_path=5.0)
+        >>> out = EpisodeLog(outcome="timeout", steps=10, dt=0.15, path_length=1.0, shortest_path=5.0)
+        >>> rows = difficulty_rows(suite, dict(zip(names, [[ok], [out], [out]])))
+        >>> [(r["family"], r["difficulty"], r["worlds"], r["success_rate"]) for r in rows]
+        [('corridor', 0.25, 2, 0.5), ('corridor', 1.0, 1, 0.0)]
+    """
+    from tentarl.evaluation.metrics import summarize
+
+    groups: dict[tuple[str, float], list[str]] = {}
+    for m, fam in zip(suite.maps, suite.families):
+        d = world_difficulty(m.name)
+        if d is not None:
+            groups.setdefault((fam, d), []).append(m.name)
+    order = {f: i for i, f in enumerate(suite.family_names)}
+    return [{"policy": policy, "family": fam, "difficulty": d, "worlds": len(names),
+             **summarize([e for n in names for e in logs.get(n, ())])}
+            for (fam, d), names in sorted(groups.items(), key=lambda kv: (order[kv[0][0]], kv[0][1]))]
+
+
+def _difficulty_table(rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """Family x difficulty: success (pedestrian failure), markdown lines; none without rows."""
+    if not rows:
+        return []
+    diffs = sorted({r["difficulty"] for r in rows})
+    cell = {(r["family"], r["difficulty"]): r for r in rows}
+    lines = ["", "Success (pedestrian failure) by difficulty:", "",
+             "| family | " + " | ".join(f"{d:g}" for d in diffs) + " |", "|---" * (1 + len(diffs)) + "|"]
+    for fam in dict.fromkeys(r["family"] for r in rows):
+        cells = [f"{_fmt(c['success_rate'])} ({_fmt(c['pedestrian_rate'])})" if (c := cell.get((fam, d))) else "-"
+                 for d in diffs]
+        lines.append(f"| {fam} | " + " | ".join(cells) + " |")
+    return lines
+
+
 _TABLE = (("success_rate", "success"), ("pedestrian_rate", "ped. failure"),
           ("walked_into_rate", "walked into"), ("static_failure_rate", "static failure"),
           ("timeout_rate", "timeout"), ("spl", "SPL"), ("personal_space_time", "personal space s"),
@@ -406,11 +467,12 @@ def read_suite_results(folder: str | Path) -> dict[str, Any]:
 
 def write_suite_results(suite: Suite, logs: Mapping[str, Sequence[Any]], output_dir: str | Path, *,
                         policy: str) -> dict[str, Any]:
-    """Write ``suite.json`` (per-map and per-family rows, the input of
-    :mod:`tentarl.evaluation.aggregate`) and ``families.md`` (the family table) to ``output_dir``.
+    """Write ``suite.json`` (per-map, per-family and per-family-and-difficulty rows; the maps are
+    the input of :mod:`tentarl.evaluation.aggregate`) and ``families.md`` (the family table, and
+    success by difficulty where the suite has generated worlds) to ``output_dir``.
 
     Returns:
-        ``{"maps": rows, "families": rows, "files": {name: path}}``.
+        ``{"maps": rows, "families": rows, "difficulties": rows, "files": {name: path}}``.
     """
     from tentarl.evaluation.metrics import summarize
 
@@ -419,7 +481,8 @@ def write_suite_results(suite: Suite, logs: Mapping[str, Sequence[Any]], output_
     fam_of = {m.name: f for m, f in zip(suite.maps, suite.families)}
     map_rows = [{"policy": policy, "map": n, "family": fam_of.get(n, ""), **summarize(eps)} for n, eps in logs.items()]
     fam_rows = family_rows(suite, logs, policy=policy)
-    doc = {"suite": suite.name, "policy": policy, "maps": map_rows, "families": fam_rows}
+    diff_rows = difficulty_rows(suite, logs, policy=policy)
+    doc = {"suite": suite.name, "policy": policy, "maps": map_rows, "families": fam_rows, "difficulties": diff_rows}
     atomic_write_text(json.dumps(doc, indent=1, default=float), out / "suite.json")
     lines = [f"Suite `{suite.name}`, policy `{policy}` ({sum(len(v) for v in logs.values())} episodes)", "",
              "| family | worlds | episodes | " + " | ".join(h for _, h in _TABLE) + " |",
@@ -427,6 +490,7 @@ def write_suite_results(suite: Suite, logs: Mapping[str, Sequence[Any]], output_
     for r in fam_rows:
         lines.append(f"| {r['family']} | {r['worlds']} | {r['episodes']} | "
                      + " | ".join(_fmt(r[k]) for k, _ in _TABLE) + " |")
+    lines += _difficulty_table(diff_rows)
     atomic_write_text("\n".join(lines) + "\n", out / "families.md")
-    return {"maps": map_rows, "families": fam_rows,
+    return {"maps": map_rows, "families": fam_rows, "difficulties": diff_rows,
             "files": {"suite.json": str(out / "suite.json"), "families.md": str(out / "families.md")}}
