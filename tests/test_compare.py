@@ -73,3 +73,28 @@ def test_one_run_resamples_the_worlds_and_a_constant_has_no_spread():
     assert aggregate_scores([[0.5, 0.5, 0.5]])["iqm_lo"] == aggregate_scores([[0.5, 0.5, 0.5]])["iqm_hi"] == 0.5
     one_task = aggregate_scores([0.2, 0.4, 0.9])  # 1-D: the runs of one task, as stratified_bootstrap_ci
     assert (one_task["runs"], one_task["tasks"], one_task["interval"]) == (3, 1, "runs")
+
+
+def test_by_difficulty_rows_panels_and_the_dynamic_mean(tmp_path):
+    def run(name, corridor):  # corridor worlds 0, 2 at difficulty 0.25; 1, 3 at 1; a static rooms world
+        folder = tmp_path / name
+        folder.mkdir()
+        rows = [{"map": f"corridor/{1000000 + i}@{0.25 if i % 2 == 0 else 1}", "family": "corridor",
+                 "success_rate": s} for i, s in enumerate(corridor)]
+        rows.append({"map": "rooms/1000000@0.5", "family": "rooms", "success_rate": 1.0})
+        (folder / "suite.json").write_text(json.dumps({"suite": "procedural", "policy": name, "maps": rows}))
+        return folder
+
+    a, b = run("a", [1.0, 0.0, 1.0, 0.0]), run("b", [0.5, 0.5, 0.5, 0.5])
+    table = compare_policies({"a": [a], "b": [b]}, by_difficulty=True, reps=100)
+    assert table["families"] == ["corridor @0.25", "corridor @1", "rooms @0.5"]
+    assert table["family_of"]["corridor @1"] == "corridor"
+    assert table["cells"]["a"]["corridor @1"]["mean"] == 0.0 and table["cells"]["b"]["corridor @1"]["mean"] == 0.5
+    text = markdown(table)
+    assert "| mean of IQMs, dynamic (corridor) | 0.50 | 0.50 |" in text  # the family's rows, named once
+    assert main([f"a={a}", f"b={b}", "--by-difficulty", "--out", str(tmp_path / "out"), "--plot"]) == 0
+    assert (tmp_path / "out" / "compare.png").stat().st_size > 0
+    from tentarl.evaluation.compare import plot_by_difficulty
+
+    with pytest.raises(ValueError, match="needs a table made with by_difficulty=True"):
+        plot_by_difficulty(compare_policies({"a": [a]}, reps=50), tmp_path / "x.png")

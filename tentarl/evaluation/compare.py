@@ -16,7 +16,9 @@ issue's "ahead of the best classical planner on the dynamic families" is read fr
         --metric success_rate --out eval/compare --plot
 
 writes ``compare.md``, ``compare.json`` and with ``--plot`` ``compare.png`` (grouped bars with
-the intervals).
+the intervals). ``--by-difficulty`` splits every family by the difficulty of its generated
+worlds (rows ``corridor @0.75``; the plot then draws one panel per family, the metric against
+the difficulty): where along the difficulty axis each policy breaks.
 
 Examples:
     >>> import json, tempfile, pathlib
@@ -45,20 +47,24 @@ from typing import Any
 from tentarl.evaluation.aggregate import aggregate_runs
 from tentarl.files import atomic_write_text
 
-__all__ = ["compare_policies", "markdown", "plot", "parse_policy_args", "main"]
+__all__ = ["compare_policies", "markdown", "plot", "plot_by_difficulty", "parse_policy_args", "main"]
 
 
 def compare_policies(runs: Mapping[str, Sequence[str | Path]], *, metric: str = "success_rate", reps: int = 2000,
-                     seed: int = 0, families: Sequence[str] | None = None) -> dict[str, Any]:
+                     seed: int = 0, families: Sequence[str] | None = None,
+                     by_difficulty: bool = False) -> dict[str, Any]:
     """Per-family IQM and interval of ``metric`` for each policy of ``runs`` (name -> its folders).
 
     ``families`` keeps only these families (each policy must have them): a planner measured on
     part of a suite (``tentarl-eval ... families=[...]``) is then compared with the policies
-    measured on all of it, on the same worlds.
+    measured on all of it, on the same worlds. With ``by_difficulty`` a row is a family at one
+    difficulty of its generated worlds, labelled ``"corridor @0.75"``
+    (:func:`~tentarl.evaluation.aggregate.aggregate_runs` with ``by_difficulty``).
 
     Returns:
-        ``{"metric", "families": [...], "policies": [...], "cells": {policy: {family: row}},
-        "runs": {policy: number of folders}}``; a row has ``iqm``, ``iqm_lo``, ``iqm_hi`` and ``mean``.
+        ``{"metric", "families": [...], "family_of": {row label: family}, "policies": [...],
+        "cells": {policy: {label: row}}, "runs": {policy: number of folders}}``; a row has
+        ``iqm``, ``iqm_lo``, ``iqm_hi`` and ``mean`` (and ``difficulty`` with ``by_difficulty``).
 
     Raises:
         ValueError: no policies, policies on different suites or worlds, a policy without one
@@ -69,28 +75,32 @@ def compare_policies(runs: Mapping[str, Sequence[str | Path]], *, metric: str = 
         raise ValueError("compare: give at least one policy as NAME=FOLDER[,FOLDER...]")
     cells: dict[str, dict[str, dict[str, Any]]] = {}
     keep = None if families is None else list(families)
-    order: list[str] = []  # the families in order of first appearance
+    order: list[str] = []  # the row labels in order of first appearance
+    family_of: dict[str, str] = {}
     worlds: dict[str, list[tuple[str, int]]] = {}
     for name, folders in runs.items():
-        rows = aggregate_runs(list(folders), metrics=[metric], reps=reps, seed=seed)
+        rows = aggregate_runs(list(folders), metrics=[metric], reps=reps, seed=seed, by_difficulty=by_difficulty)
         if keep is not None:
             missing = [f for f in keep if f not in {r["family"] for r in rows}]
             if missing:
                 raise ValueError(f"compare: {name!r} has no results for the families {missing}")
             rows = [r for r in rows if r["family"] in keep]
-        cells[name] = {r["family"]: r for r in rows}
-        worlds[name] = [(r["family"], r["tasks"]) for r in rows]
-        for r in rows:
-            if r["family"] not in order:
-                order.append(r["family"])
+        labels = [r["family"] if not by_difficulty else f"{r['family']} @{r['difficulty']:g}" for r in rows]
+        cells[name] = dict(zip(labels, rows))
+        worlds[name] = [(label, r["tasks"]) for label, r in zip(labels, rows)]
+        for label, r in zip(labels, rows):
+            family_of[label] = r["family"]
+            if label not in order:
+                order.append(label)
     first = next(iter(worlds))
     for name, w in worlds.items():
         if w != worlds[first]:
             raise ValueError(f"compare: {name!r} was evaluated on other families or worlds than {first!r}: {w} vs {worlds[first]}")
     from tentarl.sim.worlds import FAMILIES
 
-    dynamic = [f for f in order if f in FAMILIES and FAMILIES[f].dynamic]
-    return {"metric": metric, "families": order, "dynamic_families": dynamic, "policies": list(runs),
+    dynamic = [f for f in order if family_of[f] in FAMILIES and FAMILIES[family_of[f]].dynamic]
+    return {"metric": metric, "families": order, "family_of": family_of, "dynamic_families": dynamic,
+            "policies": list(runs),
             "cells": cells, "runs": {name: len(folders) for name, folders in runs.items()}}
 
 
@@ -112,7 +122,8 @@ def markdown(table: Mapping[str, Any]) -> str:
 
     dynamic = table.get("dynamic_families", [])
     if dynamic and list(dynamic) != list(table["families"]):  # else it is the last row again
-        lines.append(mean_row(f"mean of IQMs, dynamic ({', '.join(dynamic)})", dynamic))
+        names = dict.fromkeys(table.get("family_of", {}).get(f, f) for f in dynamic)  # families, not their rows
+        lines.append(mean_row(f"mean of IQMs, dynamic ({', '.join(names)})", dynamic))
     lines.append(mean_row("mean of IQMs", table["families"]))
     return "\n".join(lines)
 
@@ -142,6 +153,55 @@ def plot(table: Mapping[str, Any], path: str | Path) -> Path:
     ax.set_ylim(0, 1.05)
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # beside the bars, never over them
     fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_by_difficulty(table: Mapping[str, Any], path: str | Path) -> Path:
+    """One panel per family of a ``by_difficulty`` table: each policy's IQM against the
+    difficulty, its 95% interval shaded; returns ``path``.
+
+    Raises:
+        ValueError: a table made without ``by_difficulty``.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    any_cell = next(iter(next(iter(table["cells"].values())).values()), {})
+    if "difficulty" not in any_cell:
+        raise ValueError("compare: plot_by_difficulty needs a table made with by_difficulty=True")
+    families = list(dict.fromkeys(table["family_of"][label] for label in table["families"]))
+    cols = min(4, len(families))
+    rows = -(-len(families) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.6 * rows), sharey=True, squeeze=False)
+    colors = plt.get_cmap("tab10" if len(table["policies"]) <= 10 else "tab20").colors
+    for ax, fam in zip(axes.flat, families):
+        labels = [lab for lab in table["families"] if table["family_of"][lab] == fam]
+        for k, p in enumerate(table["policies"]):
+            c = [table["cells"][p][lab] for lab in labels]
+            x = [r["difficulty"] for r in c]
+            ax.plot(x, [r["iqm"] for r in c], marker="o", ms=3, color=colors[k % len(colors)], label=p)
+            ax.fill_between(x, [r["iqm_lo"] for r in c], [r["iqm_hi"] for r in c], color=colors[k % len(colors)],
+                            alpha=0.15, lw=0)
+        ax.set_title(fam, fontsize=10)
+        ax.set_ylim(-0.03, 1.03)
+        ax.set_xlabel("difficulty", fontsize=8)
+        ax.grid(alpha=0.3)
+    for ax in axes.flat[len(families):]:
+        ax.axis("off")
+    for ax in axes[:, 0]:
+        ax.set_ylabel(f"{table['metric']} (IQM)", fontsize=8)
+    handles, names = axes.flat[0].get_legend_handles_labels()
+    if len(families) < rows * cols:  # in the first empty panel
+        axes.flat[len(families)].legend(handles, names, fontsize=8, loc="center")
+        fig.tight_layout()
+    else:  # below the panels
+        fig.legend(handles, names, fontsize=8, loc="lower center", ncol=min(len(names), 4))
+        fig.tight_layout(rect=(0, 0.08, 1, 1))
     path = Path(path)
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -178,6 +238,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="comma-separated families to keep (e.g. corridor,office,crowd; default: all)")
     parser.add_argument("--out", default=None, help="folder for compare.md, compare.json (and compare.png)")
     parser.add_argument("--plot", action="store_true", help="also draw compare.png (needs --out)")
+    parser.add_argument("--by-difficulty", action="store_true",
+                        help="a row per family and difficulty of the generated worlds; --plot draws a panel per family")
     args = parser.parse_args(argv)
     try:
         if args.plot and not args.out:
@@ -186,7 +248,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if families is not None and not families:
             raise ValueError(f"compare: --families names no family: {args.families!r}")
         table = compare_policies(parse_policy_args(args.policies), metric=args.metric, reps=args.reps, seed=args.seed,
-                                 families=families)
+                                 families=families, by_difficulty=args.by_difficulty)
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)  # the messages name their source (compare:, aggregate:, a folder)
         return 2
@@ -198,7 +260,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         atomic_write_text(text + "\n", out / "compare.md")
         atomic_write_text(json.dumps(table, indent=1), out / "compare.json")
         if args.plot:
-            plot(table, out / "compare.png")
+            (plot_by_difficulty if args.by_difficulty else plot)(table, out / "compare.png")
     return 0
 
 
