@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import math
 import random
 
 import pytest
+import torch
 
 from tentarl.sim.worlds import TRAIN_SEEDS, parse_world_name
 from tentarl.training.curriculum import Curriculum, WorldCurriculum, WorldCurriculumConfig, make_curriculum
@@ -91,6 +93,27 @@ def test_fresh_worlds_every_refresh_every_iterations_and_resume():
         other.load_state_dict({**state, "level": 2.0})
 
 
+def test_success_windows_per_family_resume_and_name_bad_input():
+    cur = WorldCurriculum(WorldCurriculumConfig(families=["corridor", "crowd"], maps=["t0s"], window=3))
+    assert list(cur.family_success_rates) == ["corridor", "crowd", "t0s"]  # a stable set of log columns
+    cur.record(frames=5, successes=[True, False, False, True, True],
+               families=["crowd", "crowd", "crowd", "crowd", "t0s"])
+    rates = cur.family_success_rates
+    assert rates["crowd"] == pytest.approx(1 / 3) and rates["t0s"] == 1.0 and math.isnan(rates["corridor"])
+    assert cur.success_rate == pytest.approx(2 / 3)  # the level's window is all episodes together
+    cur.record(frames=5, successes=[False])  # families unknown: only the common window
+    assert cur.family_success_rates["crowd"] == pytest.approx(1 / 3)
+    other = WorldCurriculum(cur.config)
+    other.load_state_dict(cur.state_dict())
+    assert other.state_dict() == cur.state_dict()
+    old = {k: v for k, v in cur.state_dict().items() if k != "by_family"}  # a checkpoint from before
+    other = WorldCurriculum(cur.config)
+    other.load_state_dict(old)
+    assert all(math.isnan(r) for r in other.family_success_rates.values())
+    with pytest.raises(ValueError, match="record: 1 families for 2 episodes"):
+        cur.record(frames=1, successes=[True, False], families=["crowd"])
+
+
 def test_bad_world_curriculum_settings_are_named():
     with pytest.raises(ValueError, match="unknown family 'maze'"):
         WorldCurriculumConfig(families=["maze"])
@@ -141,6 +164,17 @@ def test_a_ppo_run_on_the_world_distribution_draws_fresh_worlds_and_resumes(tmp_
     assert all(parse_world_name(n).family in ("corridor", "crowd") for d in drawn for n in d)
     rows = list(csv.DictReader(open(tmp_path / "log.csv")))
     assert [r["map"] for r in rows] == ["worlds@0.00"] * 3
+    # the per-family success windows: a column each, and the episodes go to their world's family
+    assert {"success_window_corridor", "success_window_crowd"} <= set(rows[0])
+    assert set(summary["success_window_by_family"]) == {"corridor", "crowd"}
+    last = [parse_world_name(n).family for n in drawn[-1]]
+    assert trainer._world_families == last
+    from tensordict import TensorDict
+
+    done = torch.zeros(2, 8, 1, dtype=torch.bool)
+    done[1, 3] = done[0, 6] = done[1, 7] = True
+    assert trainer._episode_families(TensorDict({"next": {"done": done}}, batch_size=[2, 8])) == [last[0], last[1], last[1]]
+    assert trainer._episode_families(TensorDict({"next": {"done": done[:1]}}, batch_size=[1, 8])) is None
     resumed = PPOTrainer(load_config([*overrides, "total_frames=64"]), output_dir=tmp_path)
     assert resumed.resumed and resumed.curriculum.stage == 2 and resumed.frames == 48
     assert resumed.curriculum.should_advance()  # the next draw comes first

@@ -4,12 +4,15 @@ Two curricula share one small interface, read by the trainer:
 
 - ``worlds(num_envs=..., rng=...)``: one map or world name per training world (names, not map
   objects, so they travel to collector worker processes);
-- ``record(frames=..., successes=...)``: frames collected and the success flags of the episodes
-  that ended (from :func:`tentarl.training.stats.episode_stats`);
+- ``record(frames=..., successes=..., families=...)``: frames collected, the success flags of
+  the episodes that ended (from :func:`tentarl.training.stats.episode_stats`) and, optionally,
+  the family of each one's world (from :func:`tentarl.training.stats.episode_worlds`);
 - ``should_advance()`` / ``advance()``: the current stage is over; the trainer then rebuilds its
   collector with ``worlds(...)`` (the next map stage, or freshly drawn worlds);
-- ``stage``, ``map_name`` (a label for the logs), ``success_rate``, ``stage_episodes``,
-  ``history``; ``state_dict()`` / ``load_state_dict()`` to resume.
+- ``stage``, ``map_name`` (a label for the logs), ``success_rate``, ``family_success_rates``
+  (the success rate of the last ``window`` episodes of each family, for the log; empty for the
+  map curriculum), ``stage_episodes``, ``history``; ``state_dict()`` / ``load_state_dict()`` to
+  resume.
 
 :class:`Curriculum` walks the fixed map stages of a
 :class:`~tentarl.training.config.CurriculumConfig` (the paper's five-map preset,
@@ -34,7 +37,23 @@ import torch
 if TYPE_CHECKING:  # the config module imports this one (WorldCurriculumConfig)
     from tentarl.training.config import CurriculumConfig
 
-__all__ = ["Curriculum", "WorldCurriculumConfig", "WorldCurriculum", "make_curriculum"]
+__all__ = ["Curriculum", "WorldCurriculumConfig", "WorldCurriculum", "make_curriculum", "world_family"]
+
+
+def world_family(name: str) -> str:
+    """The family of a generated world's name (``"crowd/12@0.5"`` -> ``"crowd"``); a map's own name.
+
+    Examples:
+        >>> from tentarl.training.curriculum import world_family
+        >>> world_family("crowd/12@0.5"), world_family("m4")
+        ('crowd', 'm4')
+    """
+    from tentarl.sim.worlds import parse_world_name
+
+    try:
+        return parse_world_name(name).family
+    except ValueError:
+        return name
 
 
 class Curriculum:
@@ -89,8 +108,15 @@ class Curriculum:
         """Frames left of the current stage's budget."""
         return max(self.config.stage_frames - self.stage_frames_done, 0)
 
-    def record(self, *, frames: int, successes: torch.Tensor | list[bool] = ()) -> None:
-        """Adds ``frames`` collected frames and the success flags of the episodes that ended."""
+    @property
+    def family_success_rates(self) -> dict[str, float]:
+        """Empty: a stage is one map, whose rate is :attr:`success_rate`."""
+        return {}
+
+    def record(self, *, frames: int, successes: torch.Tensor | list[bool] = (),
+               families: Sequence[str] | None = None) -> None:
+        """Adds ``frames`` collected frames and the success flags of the episodes that ended
+        (``families`` is accepted for the common interface and not needed: a stage is one map)."""
         self.stage_frames_done += int(frames)
         flags = successes.tolist() if isinstance(successes, torch.Tensor) else list(successes)
         self._recent.extend(bool(f) for f in flags)
@@ -266,6 +292,8 @@ class WorldCurriculum:
         self.history: list[dict[str, Any]] = []
         self._window: list[bool] = []
         self._recent: deque[bool] = deque(maxlen=config.window)
+        self._by_family: dict[str, deque[bool]] = {f: deque(maxlen=config.window)
+                                                   for f in (*config.families, *config.maps)}
 
     @property
     def map_name(self) -> str:
@@ -276,6 +304,21 @@ class WorldCurriculum:
     def success_rate(self) -> float:
         """Success rate over the last ``window`` episodes (nan if none)."""
         return sum(self._recent) / len(self._recent) if self._recent else float("nan")
+
+    @property
+    def family_success_rates(self) -> dict[str, float]:
+        """Success rate of the last ``window`` episodes of each family (and extra map) that had
+        episodes recorded with ``families``, NaN for a family without: which families hold the
+        level back. Diagnostics only; the level follows :attr:`success_rate`.
+
+        Examples:
+            >>> from tentarl.training.curriculum import WorldCurriculum, WorldCurriculumConfig
+            >>> cur = WorldCurriculum(WorldCurriculumConfig(families=["corridor", "crowd", "rooms"], window=4))
+            >>> cur.record(frames=10, successes=[True, False, True], families=["crowd", "crowd", "corridor"])
+            >>> cur.family_success_rates
+            {'corridor': 1.0, 'crowd': 0.5, 'rooms': nan}
+        """
+        return {f: (sum(d) / len(d) if d else float("nan")) for f, d in self._by_family.items()}
 
     def worlds(self, *, num_envs: int, rng: random.Random) -> list[str]:
         """``num_envs`` world names, each drawn on its own (family, training seed, difficulty)."""
@@ -290,11 +333,27 @@ class WorldCurriculum:
                            round(rng.uniform(lo, self.level), 2))
                 for k in picks]
 
-    def record(self, *, frames: int, successes: torch.Tensor | Sequence[bool] = ()) -> None:
-        """Adds frames and finished episodes' success flags; moves the level after each full window."""
+    def record(self, *, frames: int, successes: torch.Tensor | Sequence[bool] = (),
+               families: Sequence[str] | None = None) -> None:
+        """Adds frames and finished episodes' success flags; moves the level after each full window.
+
+        Args:
+            frames: frames collected.
+            successes: one flag per episode that ended.
+            families: the family (or map name) of each of those episodes' worlds, for
+                :attr:`family_success_rates`; ``None``: not known.
+
+        Raises:
+            ValueError: ``families`` of another length than ``successes``.
+        """
         self.frames += int(frames)
         self.iterations_in_stage += 1
         flags = successes.tolist() if isinstance(successes, torch.Tensor) else list(successes)
+        if families is not None:
+            if len(families) != len(flags):
+                raise ValueError(f"record: {len(families)} families for {len(flags)} episodes")
+            for fam, f in zip(families, flags):
+                self._by_family.setdefault(fam, deque(maxlen=self.config.window)).append(bool(f))
         for f in flags:
             self._window.append(bool(f))
             self._recent.append(bool(f))
@@ -331,7 +390,8 @@ class WorldCurriculum:
         """Everything needed to resume."""
         return {"level": self.level, "frames": self.frames, "episodes": self.episodes, "stage": self.stage,
                 "stage_episodes": self.stage_episodes, "iterations_in_stage": self.iterations_in_stage,
-                "window": list(self._window), "recent": list(self._recent), "history": list(self.history)}
+                "window": list(self._window), "recent": list(self._recent), "history": list(self.history),
+                "by_family": {f: list(d) for f, d in self._by_family.items()}}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restores :meth:`state_dict`."""
@@ -345,6 +405,9 @@ class WorldCurriculum:
         self._window = [bool(x) for x in state["window"]]
         self._recent = deque((bool(x) for x in state["recent"]), maxlen=self.config.window)
         self.history = list(state["history"])
+        # checkpoints written before the per-family windows have none: they start empty
+        for fam, flags in dict(state.get("by_family", {})).items():
+            self._by_family[str(fam)] = deque((bool(x) for x in flags), maxlen=self.config.window)
 
 
 def make_curriculum(config: CurriculumConfig) -> Curriculum | WorldCurriculum:

@@ -31,10 +31,10 @@ from tentarl.models import PolicySpec, build_actor_critic
 from tentarl.training.checkpoint import CHECKPOINT_NAME, load_checkpoint, save_checkpoint
 from tentarl.config import ConfigError
 from tentarl.training.config import TrainConfig, resume_conflicts
-from tentarl.training.curriculum import make_curriculum
+from tentarl.training.curriculum import make_curriculum, world_family
 from tentarl.training.logging import ProgressBar, RunLogger
 from tentarl.training.run_folder import CONFIG_NAME, SUMMARY_NAME, set_aside_previous_run
-from tentarl.training.stats import episode_stats
+from tentarl.training.stats import episode_stats, episode_worlds
 from tentarl.transforms import FRAMES_KEY, VECTOR_KEYS
 
 __all__ = ["make_training_env", "episode_stats", "PPOTrainer", "train", "use_start_method"]
@@ -276,6 +276,7 @@ class PPOTrainer:
         # the curriculum's world names, one per env (generated worlds differ; a map stage repeats one)
         names = (self.curriculum.worlds(num_envs=ppo.num_envs, rng=random.Random(seed))
                  if map_name == self.curriculum.map_name else [map_name] * ppo.num_envs)
+        self._world_families = [world_family(n) for n in names]  # env i's family, for the per-family log
 
         def worlds(w: int, per: int):  # worker w's names; passed as names, resolved in the worker
             part = names[w * per:(w + 1) * per]
@@ -378,7 +379,8 @@ class PPOTrainer:
                         self.frames += frames
                         self.iteration += 1
                         self.elapsed += t_done - t_iter
-                        self.curriculum.record(frames=frames, successes=stats["success"])
+                        self.curriculum.record(frames=frames, successes=stats["success"],
+                                               families=self._episode_families(batch))
                         last = self._log_row(stats, losses, frames, t_iter, t_collected, t_done, map_name)
                         bar.update(self.frames, success=self.curriculum.success_rate
                                    if self.curriculum.stage_episodes else float("nan"))
@@ -405,6 +407,7 @@ class PPOTrainer:
             "stage": self.curriculum.stage,
             "map": self.curriculum.map_name,
             "success_rate_window": self.curriculum.success_rate,
+            "success_window_by_family": self.curriculum.family_success_rates,
             "curriculum": self.curriculum.history,
             "last": last,
             "resumed": self.resumed,
@@ -419,6 +422,13 @@ class PPOTrainer:
     def _should_stop(self, start_time: float) -> bool:
         limit = self.config.time_limit_minutes
         return self.stop.is_set() or (limit is not None and time.monotonic() - start_time >= 60 * limit)
+
+    def _episode_families(self, batch: TensorDictBase) -> list[str] | None:
+        """The family of each ended episode's world; ``None`` when the batch's worlds are not the
+        collector's ``num_envs`` in order (a Ray batch from some of the workers)."""
+        if batch.batch_size[:-1].numel() != len(self._world_families):
+            return None
+        return [self._world_families[i] for i in episode_worlds(batch).tolist()]
 
     def _log_row(self, stats, losses, frames, t0, t1, t2, map_name) -> dict[str, Any]:
         n_ep = stats["episodes"]
@@ -436,6 +446,7 @@ class PPOTrainer:
             **{f"{k}_rate": stats[f"{k}_rate"] for k in ("success", "failure", "timeout", "contact", "too_close", "pedestrian")},
             **{f"reward_{k}": v for k, v in stats["reward_terms"].items()},
             "success_rate_window": self.curriculum.success_rate,
+            **{f"success_window_{f}": r for f, r in self.curriculum.family_success_rates.items()},
             "lr": self.optim.param_groups[0]["lr"],
             **losses,
         }

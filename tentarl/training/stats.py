@@ -35,7 +35,7 @@ from typing import Any
 import torch
 from tensordict import TensorDictBase
 
-__all__ = ["OUTCOMES", "FAILURE_CAUSES", "episode_stats"]
+__all__ = ["OUTCOMES", "FAILURE_CAUSES", "episode_stats", "episode_worlds"]
 
 #: the outcomes of an episode (exactly one per ended episode)
 OUTCOMES = ("success", "failure", "timeout")
@@ -82,3 +82,35 @@ def episode_stats(batch: TensorDictBase) -> dict[str, Any]:
         {k: float(terms.get(k).float().mean()) for k in terms.keys()} if terms is not None else {}
     )
     return out
+
+
+def episode_worlds(batch: TensorDictBase) -> torch.Tensor:
+    """The world of each episode that ended in ``batch``, in the order of :func:`episode_stats`.
+
+    A world is an index over the batch's leading dimensions flattened (time is the last), which
+    for a collector's batch is the env index in the order of the world names it was built with
+    (``[N, T]`` from one env of ``N`` worlds, ``[W, N / W, T]`` stacked from ``W`` workers).
+
+    Args:
+        batch: a collector batch ``[..., T]`` with ``("next", "done")``.
+
+    Returns:
+        ``[E]`` long tensor, one entry per ended episode.
+
+    Raises:
+        ValueError: ``("next", "done")`` holds more than one flag per step.
+
+    Examples:
+        >>> import torch
+        >>> from tensordict import TensorDict
+        >>> from tentarl.training.stats import episode_worlds
+        >>> done = torch.tensor([[False, True, False], [True, False, True]])[..., None]   # 2 worlds x 3 steps
+        >>> episode_worlds(TensorDict({"next": {"done": done}}, batch_size=[2, 3])).tolist()
+        [0, 1, 1]
+    """
+    done = batch.get(("next", "done"))
+    if done.numel() != batch.numel():
+        raise ValueError(f"episode_worlds: ('next', 'done') of shape {tuple(done.shape)} is not one flag per step "
+                         f"of the batch {tuple(batch.batch_size)}")
+    steps = batch.batch_size[-1] if batch.ndim else 1
+    return torch.nonzero(done.reshape(-1).bool()).reshape(-1) // steps
