@@ -62,7 +62,7 @@ def test_no_yaml_copy_of_the_defaults():
     (["env.max_steps=0"], r"env.max_steps must be a positive int"),
     (["ppo=turbo"], r"ppo/turbo"),
     (["recipe=nope"], r"recipe/nope"),
-    (["protocol=nope"], r"protocol/nope.*worlds worlds_patrol worlds_social"),
+    (["protocol=nope"], r"protocol/nope.*worlds worlds_patrol worlds_patrol_levels worlds_social"),
 ])
 def test_type_key_and_range_errors_name_the_value(overrides, match):
     with pytest.raises(ConfigError, match=match):
@@ -118,6 +118,15 @@ def test_protocol_worlds_patrol_only_adds_the_patrol_family():
     assert patrol == load_config(["recipe=tentabot_fc", "protocol=worlds", "protocol_name=worlds_patrol",
                                   "curriculum.worlds.families=[clutter,corridor,rooms,office,dead_end,crowd,museum,patrol]"])
     assert patrol.run_dir == "runs/tentabot_fc-worlds_patrol-seed0"
+
+
+def test_protocol_worlds_patrol_levels_only_adds_a_level_per_family():
+    patrol = load_config(["recipe=tentabot_fc", "protocol=worlds_patrol"])
+    levels = load_config(["recipe=tentabot_fc", "protocol=worlds_patrol_levels"])
+    assert levels.curriculum.worlds.per_family and levels.curriculum.worlds.window == 50
+    assert levels == load_config(["recipe=tentabot_fc", "protocol=worlds_patrol", "protocol_name=worlds_patrol_levels",
+                                  "curriculum.worlds.per_family=true", "curriculum.worlds.window=50"])
+    assert patrol.curriculum.worlds.per_family is False
 
 
 # ------------------------------------------------------------------------------ run folders

@@ -114,6 +114,37 @@ def test_success_windows_per_family_resume_and_name_bad_input():
         cur.record(frames=1, successes=[True, False], families=["crowd"])
 
 
+def test_per_family_levels_move_on_their_own_windows_and_draw_their_own_difficulties():
+    cfg = WorldCurriculumConfig(families=["rooms", "crowd"], maps=["t0s"], window=4, step=0.25, spread=0.0,
+                                per_family=True)
+    cur = WorldCurriculum(cfg)
+    assert cur.family_levels == {"rooms": 0.0, "crowd": 0.0}
+    # rooms succeeds, crowd fails; a fixed map's episodes move no level
+    cur.record(frames=10, successes=[True] * 4 + [False] * 3 + [True] * 5,
+               families=["rooms"] * 4 + ["crowd"] * 3 + ["t0s"] * 5)
+    assert cur.family_levels == {"rooms": 0.25, "crowd": 0.0}
+    assert [h["family"] for h in cur.history] == ["rooms"] and cur.map_name == "worlds@0.12"
+    cur.record(frames=10, successes=[False], families=["crowd"])  # crowd's window full: 0/4 < lower_at, at 0 already
+    assert cur.family_levels["crowd"] == 0.0 and cur.history[-1] == {
+        "family": "crowd", "episodes": 13, "frames": 20, "success_rate": 0.0, "level_before": 0.0, "level": 0.0}
+    cur.record(frames=10, successes=[True] * 8, families=["rooms"] * 8)
+    assert cur.family_levels["rooms"] == 0.75
+    names = cur.worlds(num_envs=60, rng=random.Random(1))
+    drawn = {parse_world_name(n).family: parse_world_name(n).difficulty for n in names if n != "t0s"}
+    assert drawn == {"rooms": 0.75, "crowd": 0.0}  # spread 0: each family at its own level
+    # resume keeps the levels and the partial windows; a checkpoint of the other kind is refused
+    cur.record(frames=1, successes=[True, True], families=["crowd", "rooms"])
+    other = WorldCurriculum(cfg)
+    other.load_state_dict(cur.state_dict())
+    assert other.state_dict() == cur.state_dict()
+    with pytest.raises(ValueError, match="per-family levels"):
+        WorldCurriculum(WorldCurriculumConfig(families=["rooms", "crowd"], window=4)).load_state_dict(cur.state_dict())
+    with pytest.raises(ValueError, match="of 'rooms' outside"):
+        other.load_state_dict({**cur.state_dict(), "family_levels": {"rooms": 1.5, "crowd": 0.0}})
+    with pytest.raises(ValueError, match="per_family must be true or false"):
+        WorldCurriculumConfig(per_family="yes")
+
+
 def test_bad_world_curriculum_settings_are_named():
     with pytest.raises(ValueError, match="unknown family 'maze'"):
         WorldCurriculumConfig(families=["maze"])
@@ -178,6 +209,25 @@ def test_a_ppo_run_on_the_world_distribution_draws_fresh_worlds_and_resumes(tmp_
     resumed = PPOTrainer(load_config([*overrides, "total_frames=64"]), output_dir=tmp_path)
     assert resumed.resumed and resumed.curriculum.stage == 2 and resumed.frames == 48
     assert resumed.curriculum.should_advance()  # the next draw comes first
+
+
+def test_a_ppo_run_with_per_family_levels_hands_each_episode_to_its_family(tmp_path):
+    import csv
+
+    from tentarl.training import PPOTrainer, load_config
+
+    overrides = ["recipe=laser_fc", "ppo.num_envs=2", "ppo.frames_per_batch=16", "ppo.minibatch_size=8",
+                 "ppo.epochs=1", "progress=false", "curriculum=worlds", "curriculum.worlds.families=[corridor,crowd]",
+                 "curriculum.worlds.per_family=true", "curriculum.worlds.window=1", "total_frames=32",
+                 "env.max_steps=4"]
+    trainer = PPOTrainer(load_config(overrides), output_dir=tmp_path)
+    summary = trainer.run()
+    decided = [h for h in trainer.curriculum.history if "family" in h]
+    assert len(decided) == trainer.curriculum.episodes >= 4  # window 1: one decision per episode, by its family
+    assert {h["family"] for h in decided} <= {"corridor", "crowd"}
+    assert set(summary["level_by_family"]) == {"corridor", "crowd"}
+    rows = list(csv.DictReader(open(tmp_path / "log.csv")))
+    assert {"level_corridor", "level_crowd", "success_window_corridor"} <= set(rows[0])
 
 
 def test_paper_style_stages_take_generated_world_names_and_name_bad_ones():

@@ -11,8 +11,8 @@ Two curricula share one small interface, read by the trainer:
   collector with ``worlds(...)`` (the next map stage, or freshly drawn worlds);
 - ``stage``, ``map_name`` (a label for the logs), ``success_rate``, ``family_success_rates``
   (the success rate of the last ``window`` episodes of each family, for the log; empty for the
-  map curriculum), ``stage_episodes``, ``history``; ``state_dict()`` / ``load_state_dict()`` to
-  resume.
+  map curriculum), ``family_levels`` (each family's level with ``per_family``, else empty),
+  ``stage_episodes``, ``history``; ``state_dict()`` / ``load_state_dict()`` to resume.
 
 :class:`Curriculum` walks the fixed map stages of a
 :class:`~tentarl.training.config.CurriculumConfig` (the paper's five-map preset,
@@ -113,6 +113,11 @@ class Curriculum:
         """Empty: a stage is one map, whose rate is :attr:`success_rate`."""
         return {}
 
+    @property
+    def family_levels(self) -> dict[str, float]:
+        """Empty: the map stages have no difficulty levels."""
+        return {}
+
     def record(self, *, frames: int, successes: torch.Tensor | list[bool] = (),
                families: Sequence[str] | None = None) -> None:
         """Adds ``frames`` collected frames and the success flags of the episodes that ended
@@ -178,6 +183,11 @@ class WorldCurriculumConfig:
     below ``lower_at`` (never below 0 nor above ``max_difficulty``). Every ``refresh_every``
     iterations the stage ends and the trainer rebuilds its envs with newly drawn worlds.
 
+    With ``per_family`` every family has its own level, moved the same way by the window of
+    its own last ``window`` episodes (the trainer tells each episode's family): a family the
+    policy masters goes on to harder worlds while a hard one (crowds) stays where the policy
+    can still learn, instead of one level that the hardest family holds back.
+
     Args:
         families: World families to draw from (:func:`tentarl.sim.worlds.list_families`).
         maps: Fixed maps drawn beside the families (names or YAML paths, e.g. the paper's
@@ -190,7 +200,8 @@ class WorldCurriculumConfig:
         raise_at: Window success rate at which the level rises.
         lower_at: Window success rate below which it falls (``None``: never).
         spread: Width of the difficulty interval below the level.
-        window: Episodes per decision.
+        window: Episodes per decision (per family with ``per_family``).
+        per_family: One level per family instead of one for all.
         refresh_every: Iterations (collector batches) between fresh draws of worlds.
         total_frames: Frame budget of the run.
 
@@ -212,6 +223,7 @@ class WorldCurriculumConfig:
     lower_at: float | None = 0.4
     spread: float = 0.3
     window: int = 200
+    per_family: bool = False
     refresh_every: int = 20
     total_frames: int = 5_000_000
 
@@ -257,6 +269,8 @@ class WorldCurriculumConfig:
         if self.start_difficulty > self.max_difficulty:
             raise ValueError(f"curriculum.worlds.start_difficulty ({self.start_difficulty}) exceeds "
                              f"max_difficulty ({self.max_difficulty})")
+        if not isinstance(self.per_family, bool):
+            raise ValueError(f"curriculum.worlds.per_family must be true or false, got {self.per_family!r}")
         for name in ("window", "refresh_every", "total_frames"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
@@ -294,11 +308,17 @@ class WorldCurriculum:
         self._recent: deque[bool] = deque(maxlen=config.window)
         self._by_family: dict[str, deque[bool]] = {f: deque(maxlen=config.window)
                                                    for f in (*config.families, *config.maps)}
+        #: with ``per_family``: each family's level and the flags of its window so far
+        self.family_levels: dict[str, float] = ({f: self.level for f in config.families}
+                                                if config.per_family else {})
+        self._family_window: dict[str, list[bool]] = {f: [] for f in self.family_levels}
 
     @property
     def map_name(self) -> str:
-        """A label of the current draw for the logs (``worlds@<level>``)."""
-        return f"worlds@{self.level:.2f}"
+        """A label of the current draw for the logs (``worlds@<level>``; with ``per_family``
+        the mean of the families' levels, which the log has one by one)."""
+        level = sum(self.family_levels.values()) / len(self.family_levels) if self.family_levels else self.level
+        return f"worlds@{level:.2f}"
 
     @property
     def success_rate(self) -> float:
@@ -326,12 +346,14 @@ class WorldCurriculum:
 
         cfg = self.config
         picks = rng.choices(range(len(cfg.families) + len(cfg.maps)), weights=cfg.weights, k=int(num_envs))
-        lo = max(self.level - cfg.spread, 0.0)
         nfam = len(cfg.families)
-        return [cfg.maps[k - nfam] if k >= nfam else
-                world_name(cfg.families[k], rng.randrange(TRAIN_SEEDS.start, TRAIN_SEEDS.stop),
-                           round(rng.uniform(lo, self.level), 2))
-                for k in picks]
+
+        def draw(family: str) -> str:
+            level = self.family_levels.get(family, self.level)
+            return world_name(family, rng.randrange(TRAIN_SEEDS.start, TRAIN_SEEDS.stop),
+                              round(rng.uniform(max(level - cfg.spread, 0.0), level), 2))
+
+        return [cfg.maps[k - nfam] if k >= nfam else draw(cfg.families[k]) for k in picks]
 
     def record(self, *, frames: int, successes: torch.Tensor | Sequence[bool] = (),
                families: Sequence[str] | None = None) -> None:
@@ -354,26 +376,37 @@ class WorldCurriculum:
                 raise ValueError(f"record: {len(families)} families for {len(flags)} episodes")
             for fam, f in zip(families, flags):
                 self._by_family.setdefault(fam, deque(maxlen=self.config.window)).append(bool(f))
-        for f in flags:
-            self._window.append(bool(f))
+        for k, f in enumerate(flags):
             self._recent.append(bool(f))
             self.episodes += 1
             self.stage_episodes += 1
-            if len(self._window) == self.config.window:
-                self._decide()
+            if not self.family_levels:
+                self._window.append(bool(f))
+                if len(self._window) == self.config.window:
+                    self.level = self._decide(self._window, self.level)
+                    self._window = []
+            elif families is not None and families[k] in self._family_window:  # a fixed map has no level
+                window = self._family_window[families[k]]
+                window.append(bool(f))
+                if len(window) == self.config.window:
+                    self.family_levels[families[k]] = self._decide(window, self.family_levels[families[k]],
+                                                                   family=families[k])
+                    window.clear()
 
-    def _decide(self) -> None:
+    def _decide(self, window: list[bool], level: float, *, family: str | None = None) -> float:
+        """The level after a full window (and its entry in :attr:`history`)."""
         cfg = self.config
-        rate = sum(self._window) / len(self._window)
-        old = self.level
+        rate = sum(window) / len(window)
+        new = level
         if rate >= cfg.raise_at:
-            self.level = min(self.level + cfg.step, cfg.max_difficulty)
+            new = min(level + cfg.step, cfg.max_difficulty)
         elif cfg.lower_at is not None and rate < cfg.lower_at:
-            self.level = max(self.level - cfg.step, 0.0)
-        self.level = round(self.level, 6)
-        self.history.append({"episodes": self.episodes, "frames": self.frames, "success_rate": rate,
-                             "level_before": old, "level": self.level})
-        self._window = []
+            new = max(level - cfg.step, 0.0)
+        new = round(new, 6)
+        entry = {"episodes": self.episodes, "frames": self.frames, "success_rate": rate, "level_before": level,
+                 "level": new}
+        self.history.append(entry if family is None else {"family": family, **entry})
+        return new
 
     def should_advance(self) -> bool:
         """True once ``refresh_every`` iterations were recorded since the worlds were drawn."""
@@ -391,7 +424,9 @@ class WorldCurriculum:
         return {"level": self.level, "frames": self.frames, "episodes": self.episodes, "stage": self.stage,
                 "stage_episodes": self.stage_episodes, "iterations_in_stage": self.iterations_in_stage,
                 "window": list(self._window), "recent": list(self._recent), "history": list(self.history),
-                "by_family": {f: list(d) for f, d in self._by_family.items()}}
+                "by_family": {f: list(d) for f, d in self._by_family.items()},
+                "family_levels": dict(self.family_levels),
+                "family_window": {f: list(w) for f, w in self._family_window.items()}}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restores :meth:`state_dict`."""
@@ -408,6 +443,15 @@ class WorldCurriculum:
         # checkpoints written before the per-family windows have none: they start empty
         for fam, flags in dict(state.get("by_family", {})).items():
             self._by_family[str(fam)] = deque((bool(x) for x in flags), maxlen=self.config.window)
+        levels = dict(state.get("family_levels", {}))
+        if set(levels) != set(self.family_levels):  # per_family is not a setting a resume may change
+            raise ValueError(f"checkpoint per-family levels {sorted(levels)} do not match the curriculum's "
+                             f"{sorted(self.family_levels)} (curriculum.worlds.per_family)")
+        for fam, lv in levels.items():
+            if not 0.0 <= lv <= 1.0:
+                raise ValueError(f"checkpoint curriculum level {lv!r} of {fam!r} outside [0, 1]")
+            self.family_levels[fam] = float(lv)
+            self._family_window[fam] = [bool(x) for x in dict(state.get("family_window", {})).get(fam, [])]
 
 
 def make_curriculum(config: CurriculumConfig) -> Curriculum | WorldCurriculum:

@@ -408,6 +408,7 @@ class PPOTrainer:
             "map": self.curriculum.map_name,
             "success_rate_window": self.curriculum.success_rate,
             "success_window_by_family": self.curriculum.family_success_rates,
+            "level_by_family": self.curriculum.family_levels,
             "curriculum": self.curriculum.history,
             "last": last,
             "resumed": self.resumed,
@@ -447,6 +448,7 @@ class PPOTrainer:
             **{f"reward_{k}": v for k, v in stats["reward_terms"].items()},
             "success_rate_window": self.curriculum.success_rate,
             **{f"success_window_{f}": r for f, r in self.curriculum.family_success_rates.items()},
+            **{f"level_{f}": level for f, level in self.curriculum.family_levels.items()},
             "lr": self.optim.param_groups[0]["lr"],
             **losses,
         }
