@@ -1,5 +1,6 @@
 """Training curves from a run's ``log.csv``: success / failure / timeout rates, episode return,
-frames/s, against frames and wall-clock minutes (PNG via matplotlib).
+frames/s, against wall-clock minutes (PNG via matplotlib); for world-curriculum runs that log
+them, each family's success window and (``per_family``) level in a third row.
 
     python -m tentarl.training.plots RUN_DIR [RUN_DIR ...] --out curves.png
 """
@@ -14,7 +15,7 @@ from collections.abc import Sequence
 
 from tentarl.training.run_folder import LOG_NAME
 
-__all__ = ["read_log", "plot_runs"]
+__all__ = ["read_log", "training_figure", "plot_runs"]
 
 
 def read_log(run_dir: str | os.PathLike) -> dict[str, list]:
@@ -51,18 +52,39 @@ def _smooth(values: list[float], k: int) -> list[float]:
     return out
 
 
-def plot_runs(run_dirs: Sequence[str], out: str, *, labels: Sequence[str] | None = None,
-              target_success: float | None = 0.9, smooth: int = 5) -> str:
-    """Writes a 2 x 2 figure (success, return, failure/timeout, frames/s) for the runs."""
+def _family_columns(cols: dict[str, list], prefix: str) -> dict[str, list]:
+    return {k[len(prefix):]: v for k, v in cols.items() if k.startswith(prefix)}
+
+
+def training_figure(run_dirs: Sequence[str], *, labels: Sequence[str] | None = None,
+                    target_success: float | None = 0.9, smooth: int = 5):
+    """The curves of the runs as a matplotlib figure: 2 x 2 panels (success, return,
+    failure/timeout, frames/s), and a third row (each family's success window, each family's
+    level) when a run's log has the per-family columns (``success_window_<family>``,
+    ``level_<family>``; colour: the family, line style: the run).
+
+    Examples:
+        >>> import tempfile, pathlib
+        >>> from tentarl.training.plots import training_figure
+        >>> d = tempfile.mkdtemp()
+        >>> head = "frames,time,map,success_rate_window,episode_return,failure_rate,timeout_rate,fps"
+        >>> _ = pathlib.Path(d, "log.csv").write_text(head + ",success_window_crowd,level_crowd\\n"
+        ...                                           "10,60,worlds@0.00,0.5,1.0,0.2,0.3,400,0.4,0.0\\n")
+        >>> len(training_figure([d]).axes)
+        6
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     labels = list(labels) if labels else [os.path.basename(os.path.normpath(d)) for d in run_dirs]
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7))
-    for d, lab in zip(run_dirs, labels):
-        c = read_log(d)
+    logs = [read_log(d) for d in run_dirs]
+    per_family = any(_family_columns(c, "success_window_") or _family_columns(c, "level_") for c in logs)
+    fig, axes = plt.subplots(3 if per_family else 2, 2, figsize=(11, 10.5 if per_family else 7))
+    styles = ("-", "--", ":", "-.")
+    family_colors: dict[str, str] = {}
+    for k, (c, lab) in enumerate(zip(logs, labels)):
         minutes = [t / 60 for t in c["time"]]
         (line,) = axes[0, 0].plot(minutes, c["success_rate_window"], label=lab)
         col = line.get_color()
@@ -71,7 +93,14 @@ def plot_runs(run_dirs: Sequence[str], out: str, *, labels: Sequence[str] | None
         axes[1, 0].plot(minutes, _smooth(failures, smooth), color=col, label=f"{lab} failure")
         axes[1, 0].plot(minutes, _smooth(c["timeout_rate"], smooth), "--", color=col, label=f"{lab} timeout")
         axes[1, 1].plot(minutes, _smooth(c["fps"], smooth), color=col, label=lab)
+        for ax, prefix in ((axes[2, 0], "success_window_"), (axes[2, 1], "level_")) if per_family else ():
+            for fam, values in _family_columns(c, prefix).items():
+                color = family_colors.setdefault(fam, f"C{len(family_colors) % 10}")
+                ax.plot(minutes, values, styles[k % len(styles)], color=color, lw=1.0,
+                        label=fam if len(logs) == 1 else f"{lab} {fam}")
         maps = c.get("map", [])  # a curriculum step: the map, or the world draw's difficulty (worlds@0.30)
+        if _family_columns(c, "level_"):  # per-family levels: the third row shows them, no label per change
+            maps = []
         for i in range(1, len(maps)):
             if maps[i] != maps[i - 1]:
                 for ax in axes.flat:
@@ -83,11 +112,23 @@ def plot_runs(run_dirs: Sequence[str], out: str, *, labels: Sequence[str] | None
     axes[0, 1].set(title="episode return")
     axes[1, 0].set(title="failure / timeout rate", ylim=(0, 1.02))
     axes[1, 1].set(title="frames/s incl. updates")
+    if per_family:
+        axes[2, 0].set(title="success rate per family (its last window of episodes)", ylim=(0, 1.02))
+        axes[2, 1].set(title="curriculum level per family", ylim=(-0.02, 1.02))
     for ax in axes.flat:
         ax.set_xlabel("wall-clock minutes")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7)
     fig.tight_layout()
+    return fig
+
+
+def plot_runs(run_dirs: Sequence[str], out: str, *, labels: Sequence[str] | None = None,
+              target_success: float | None = 0.9, smooth: int = 5) -> str:
+    """Writes :func:`training_figure` of the runs to ``out`` (PNG); returns ``out``."""
+    fig = training_figure(run_dirs, labels=labels, target_success=target_success, smooth=smooth)
+    import matplotlib.pyplot as plt  # after training_figure chose the Agg backend
     os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
     fig.savefig(out, dpi=110)
     plt.close(fig)

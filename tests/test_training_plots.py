@@ -1,0 +1,33 @@
+"""python -m tentarl.training.plots: training curves, with per-family panels where logged."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from tentarl.training.plots import plot_runs, read_log, training_figure
+
+RUNS = Path(__file__).resolve().parents[1] / "docs" / "results" / "worlds"
+
+
+def test_a_published_log_gives_the_four_panels(tmp_path):
+    run = RUNS / "tentabot_fc-seed0"
+    fig = training_figure([run])
+    assert len(fig.axes) == 4
+    assert len(fig.axes[0].lines) >= 1 and fig.axes[0].lines[0].get_ydata()[-1] == read_log(run)["success_rate_window"][-1]
+    out = plot_runs([run], str(tmp_path / "c.png"))
+    assert Path(out).stat().st_size > 0
+
+
+def test_per_family_columns_add_a_row_with_a_line_per_family(tmp_path):
+    run = tmp_path / "run"
+    run.mkdir()
+    src = (RUNS / "tentabot_fc-seed0" / "log.csv").read_text().splitlines()[:6]
+    header, rows = src[0], src[1:]
+    (run / "log.csv").write_text("\n".join([header + ",success_window_crowd,success_window_rooms,level_crowd,level_rooms"]
+                                           + [r + f",0.{k},0.9,0.0,0.{k}" for k, r in enumerate(rows)]) + "\n")
+    fig = training_figure([run, RUNS / "tentabot_fc-seed0"], labels=["levels", "shared"])
+    assert len(fig.axes) == 6
+    success, levels = ([line for line in ax.lines if not line.get_label().startswith("_")]  # not the stage marks
+                       for ax in fig.axes[4:])
+    assert sorted(line.get_label() for line in success) == ["levels crowd", "levels rooms"]
+    assert [list(line.get_ydata()) for line in levels] == [[0.0] * 5, [0.0, 0.1, 0.2, 0.3, 0.4]]
