@@ -329,7 +329,8 @@ class WorldCurriculum:
     def family_success_rates(self) -> dict[str, float]:
         """Success rate of the last ``window`` episodes of each family (and extra map) that had
         episodes recorded with ``families``, NaN for a family without: which families hold the
-        level back. Diagnostics only; the level follows :attr:`success_rate`.
+        level back. Diagnostics only: the levels follow their own windows (one of all
+        episodes, or with ``per_family`` one per family, of ``window`` episodes each).
 
         Examples:
             >>> from tentarl.training.curriculum import WorldCurriculum, WorldCurriculumConfig
