@@ -178,6 +178,7 @@ class PPOTrainer:
         self.iteration = 0
         self.elapsed = 0.0
         self.resumed = False
+        self._world_families: list[str] = []  # the family of each env's world in the current collector
         ckpt_path = os.path.join(self.output_dir, CHECKPOINT_NAME)
         state = load_checkpoint(ckpt_path) if (config.resume and os.path.isfile(ckpt_path)) else None
         if state is not None:
