@@ -41,7 +41,7 @@ import numpy as np
 from tentarl.evaluation.suites import world_difficulty
 from tentarl.files import atomic_write_text
 
-__all__ = ["iqm", "stratified_bootstrap_ci", "aggregate_scores", "aggregate_runs", "main", "METRICS"]
+__all__ = ["iqm", "stratified_bootstrap_ci", "aggregate_scores", "aggregate_runs", "row_label", "main", "METRICS"]
 
 #: Per-map metrics aggregated by default (higher is better for success and SPL).
 METRICS = ("success_rate", "pedestrian_rate", "static_failure_rate", "timeout_rate", "spl")
@@ -206,11 +206,21 @@ def aggregate_runs(folders: Sequence[str | Path], *, metrics: Sequence[str] = ME
     return rows
 
 
+def row_label(row: dict[str, Any]) -> str:
+    """A row's name in the tables: its family, with ``@difficulty`` for a ``by_difficulty`` row.
+
+    Examples:
+        >>> from tentarl.evaluation.aggregate import row_label
+        >>> row_label({"family": "corridor"}), row_label({"family": "corridor", "difficulty": 0.75})
+        ('corridor', 'corridor @0.75')
+    """
+    return row["family"] if "difficulty" not in row else f"{row['family']} @{row['difficulty']:g}"
+
+
 def _table(rows: list[dict[str, Any]]) -> str:
     lines = ["| family | metric | IQM | 95% CI | mean | runs | worlds |", "|---|---|---|---|---|---|---|"]
     for r in rows:
-        family = r["family"] if "difficulty" not in r else f"{r['family']} @{r['difficulty']:g}"
-        lines.append(f"| {family} | {r['metric']} | {r['iqm']:.3f} | [{r['iqm_lo']:.3f}, {r['iqm_hi']:.3f}] | "
+        lines.append(f"| {row_label(r)} | {r['metric']} | {r['iqm']:.3f} | [{r['iqm_lo']:.3f}, {r['iqm_hi']:.3f}] | "
                      f"{r['mean']:.3f} | {r['runs']} | {r['tasks']} |")
     return "\n".join(lines)
 

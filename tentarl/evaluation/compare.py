@@ -44,7 +44,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from tentarl.evaluation.aggregate import aggregate_runs
+from tentarl.evaluation.aggregate import aggregate_runs, row_label
 from tentarl.files import atomic_write_text
 
 __all__ = ["compare_policies", "markdown", "plot", "plot_by_difficulty", "parse_policy_args", "main"]
@@ -85,7 +85,7 @@ def compare_policies(runs: Mapping[str, Sequence[str | Path]], *, metric: str = 
             if missing:
                 raise ValueError(f"compare: {name!r} has no results for the families {missing}")
             rows = [r for r in rows if r["family"] in keep]
-        labels = [r["family"] if not by_difficulty else f"{r['family']} @{r['difficulty']:g}" for r in rows]
+        labels = [row_label(r) for r in rows]
         cells[name] = dict(zip(labels, rows))
         worlds[name] = [(label, r["tasks"]) for label, r in zip(labels, rows)]
         for label, r in zip(labels, rows):

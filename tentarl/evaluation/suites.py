@@ -377,12 +377,9 @@ def world_difficulty(name: str) -> float | None:
         >>> world_difficulty("crowd/1000003@0.75"), world_difficulty("m4")
         (0.75, None)
     """
-    from tentarl.sim.worlds import parse_world_name
+    from tentarl.sim.worlds import is_world_name, parse_world_name
 
-    try:
-        return parse_world_name(name).difficulty
-    except ValueError:
-        return None
+    return parse_world_name(name).difficulty if is_world_name(name) else None
 
 
 def difficulty_rows(suite: Suite, logs: Mapping[str, Sequence[Any]], *, policy: str = "") -> list[dict[str, Any]]:

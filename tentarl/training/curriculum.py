@@ -48,12 +48,9 @@ def world_family(name: str) -> str:
         >>> world_family("crowd/12@0.5"), world_family("m4")
         ('crowd', 'm4')
     """
-    from tentarl.sim.worlds import parse_world_name
+    from tentarl.sim.worlds import is_world_name, parse_world_name
 
-    try:
-        return parse_world_name(name).family
-    except ValueError:
-        return name
+    return parse_world_name(name).family if is_world_name(name) else name
 
 
 class Curriculum:
