@@ -54,7 +54,7 @@ from tentarl.files import atomic_write_text
 from tentarl.sim.maps import MapSpec, Region
 
 __all__ = ["Suite", "SuiteConfig", "WorldsConfig", "list_suites", "suite_path", "load_suite", "widen_regions", "run_suite", "family_rows", "difficulty_rows", "world_difficulty",
-           "read_suite_results", "write_suite_results"]
+           "read_suite_results", "write_suite_results", "write_suite_doc"]
 
 
 
@@ -473,21 +473,31 @@ def write_suite_results(suite: Suite, logs: Mapping[str, Sequence[Any]], output_
     """
     from tentarl.evaluation.metrics import summarize
 
-    out = Path(output_dir)
-    out.mkdir(parents=True, exist_ok=True)
     fam_of = {m.name: f for m, f in zip(suite.maps, suite.families)}
     map_rows = [{"policy": policy, "map": n, "family": fam_of.get(n, ""), **summarize(eps)} for n, eps in logs.items()]
-    fam_rows = family_rows(suite, logs, policy=policy)
-    diff_rows = difficulty_rows(suite, logs, policy=policy)
-    doc = {"suite": suite.name, "policy": policy, "maps": map_rows, "families": fam_rows, "difficulties": diff_rows}
-    atomic_write_text(json.dumps(doc, indent=1, default=float), out / "suite.json")
-    lines = [f"Suite `{suite.name}`, policy `{policy}` ({sum(len(v) for v in logs.values())} episodes)", "",
+    doc = {"suite": suite.name, "policy": policy, "maps": map_rows, "families": family_rows(suite, logs, policy=policy),
+           "difficulties": difficulty_rows(suite, logs, policy=policy)}
+    files = write_suite_doc(doc, output_dir)
+    return {"maps": doc["maps"], "families": doc["families"], "difficulties": doc["difficulties"], "files": files}
+
+
+def write_suite_doc(doc: Mapping[str, Any], output_dir: str | Path) -> dict[str, str]:
+    """Write a suite document (``suite``, ``policy``, ``maps``, ``families``, ``difficulties`` rows)
+    as ``suite.json`` and ``families.md`` in ``output_dir``, each file replaced whole.
+
+    Returns:
+        ``{file name: path}``.
+    """
+    out = Path(output_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(json.dumps(dict(doc), indent=1, default=float), out / "suite.json")
+    fam_rows = doc["families"]
+    lines = [f"Suite `{doc['suite']}`, policy `{doc['policy']}` ({sum(r['episodes'] for r in fam_rows)} episodes)", "",
              "| family | worlds | episodes | " + " | ".join(h for _, h in _TABLE) + " |",
              "|---" * (3 + len(_TABLE)) + "|"]
     for r in fam_rows:
         lines.append(f"| {r['family']} | {r['worlds']} | {r['episodes']} | "
                      + " | ".join(_fmt(r[k]) for k, _ in _TABLE) + " |")
-    lines += _difficulty_table(diff_rows)
+    lines += _difficulty_table(doc.get("difficulties") or [])
     atomic_write_text("\n".join(lines) + "\n", out / "families.md")
-    return {"maps": map_rows, "families": fam_rows, "difficulties": diff_rows,
-            "files": {"suite.json": str(out / "suite.json"), "families.md": str(out / "families.md")}}
+    return {"suite.json": str(out / "suite.json"), "families.md": str(out / "families.md")}
