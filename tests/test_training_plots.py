@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
 from tentarl.training.plots import plot_runs, read_log, training_figure
 
 RUNS = Path(__file__).resolve().parents[1] / "docs" / "results" / "worlds"
@@ -31,3 +33,14 @@ def test_per_family_columns_add_a_row_with_a_line_per_family(tmp_path):
                        for ax in fig.axes[4:])
     assert sorted(line.get_label() for line in success) == ["levels crowd", "levels rooms"]
     assert [list(line.get_ydata()) for line in levels] == [[0.0] * 5, [0.0, 0.1, 0.2, 0.3, 0.4]]
+
+
+def test_curves_against_frames_put_runs_of_other_machines_on_one_axis():
+    run = RUNS / "tentabot_fc-seed0"
+    fig = training_figure([run], x="frames")
+    line = fig.axes[0].lines[0]
+    assert list(line.get_xdata()) == [f / 1e6 for f in read_log(run)["frames"]]
+    assert fig.axes[0].get_xlabel() == "frames (millions)"
+    assert training_figure([run]).axes[0].get_xlabel() == "wall-clock minutes"
+    with pytest.raises(ValueError, match="x must be one of \\['frames', 'minutes'\\], got 'hours'"):
+        training_figure([run], x="hours")

@@ -1,8 +1,11 @@
 """Training curves from a run's ``log.csv``: success / failure / timeout rates, episode return,
-frames/s, against wall-clock minutes (PNG via matplotlib); for world-curriculum runs that log
-them, each family's success window and (``per_family``) level in a third row.
+frames/s, against wall-clock minutes or frames (PNG via matplotlib); for world-curriculum runs
+that log them, each family's success window and (``per_family``) level in a third row.
 
-    python -m tentarl.training.plots RUN_DIR [RUN_DIR ...] --out curves.png
+    python -m tentarl.training.plots RUN_DIR [RUN_DIR ...] --out curves.png [--x frames]
+
+Against frames, runs measured on different machines (or beside other jobs) line up; against
+minutes, the curves show what a user waits for.
 """
 
 from __future__ import annotations
@@ -15,7 +18,11 @@ from collections.abc import Sequence
 
 from tentarl.training.run_folder import LOG_NAME
 
-__all__ = ["read_log", "training_figure", "plot_runs"]
+__all__ = ["read_log", "training_figure", "plot_runs", "X_AXES"]
+
+#: What the curves are drawn against: the log column, its divisor and the axis label.
+#: (The divisor: seconds to minutes, frames to millions.)
+X_AXES = {"minutes": ("time", 60, "wall-clock minutes"), "frames": ("frames", 1e6, "frames (millions)")}
 
 
 def read_log(run_dir: str | os.PathLike) -> dict[str, list]:
@@ -57,11 +64,21 @@ def _family_columns(cols: dict[str, list], prefix: str) -> dict[str, list]:
 
 
 def training_figure(run_dirs: Sequence[str], *, labels: Sequence[str] | None = None,
-                    target_success: float | None = 0.9, smooth: int = 5):
+                    target_success: float | None = 0.9, smooth: int = 5, x: str = "minutes"):
     """The curves of the runs as a matplotlib figure: 2 x 2 panels (success, return,
     failure/timeout, frames/s), and a third row (each family's success window, each family's
     level) when a run's log has the per-family columns (``success_window_<family>``,
     ``level_<family>``; colour: the family, line style: the run).
+
+    Args:
+        run_dirs: run folders (``log.csv`` each).
+        labels: one legend label per run (default: the folder names).
+        target_success: a dashed line on the success panel (``None``: none).
+        smooth: moving-average length for the return, failure and frames/s curves.
+        x: the horizontal axis, a key of :data:`X_AXES` (``"minutes"`` or ``"frames"``).
+
+    Raises:
+        ValueError: an unknown ``x``.
 
     Examples:
         >>> import tempfile, pathlib
@@ -73,6 +90,9 @@ def training_figure(run_dirs: Sequence[str], *, labels: Sequence[str] | None = N
         >>> len(training_figure([d]).axes)
         6
     """
+    if x not in X_AXES:
+        raise ValueError(f"x must be one of {sorted(X_AXES)}, got {x!r}")
+    column, divisor, x_label = X_AXES[x]
     import matplotlib
 
     matplotlib.use("Agg")
@@ -85,18 +105,18 @@ def training_figure(run_dirs: Sequence[str], *, labels: Sequence[str] | None = N
     styles = ("-", "--", ":", "-.")
     family_colors: dict[str, str] = {}
     for k, (c, lab) in enumerate(zip(logs, labels)):
-        minutes = [t / 60 for t in c["time"]]
-        (line,) = axes[0, 0].plot(minutes, c["success_rate_window"], label=lab)
+        xs = [t / divisor for t in c[column]]  # minutes or millions of frames
+        (line,) = axes[0, 0].plot(xs, c["success_rate_window"], label=lab)
         col = line.get_color()
-        axes[0, 1].plot(minutes, _smooth(c["episode_return"], smooth), color=col, label=lab)
+        axes[0, 1].plot(xs, _smooth(c["episode_return"], smooth), color=col, label=lab)
         failures = c["failure_rate"] if "failure_rate" in c else c["collision_rate"]  # logs before the outcome keys
-        axes[1, 0].plot(minutes, _smooth(failures, smooth), color=col, label=f"{lab} failure")
-        axes[1, 0].plot(minutes, _smooth(c["timeout_rate"], smooth), "--", color=col, label=f"{lab} timeout")
-        axes[1, 1].plot(minutes, _smooth(c["fps"], smooth), color=col, label=lab)
+        axes[1, 0].plot(xs, _smooth(failures, smooth), color=col, label=f"{lab} failure")
+        axes[1, 0].plot(xs, _smooth(c["timeout_rate"], smooth), "--", color=col, label=f"{lab} timeout")
+        axes[1, 1].plot(xs, _smooth(c["fps"], smooth), color=col, label=lab)
         for ax, prefix in ((axes[2, 0], "success_window_"), (axes[2, 1], "level_")) if per_family else ():
             for fam, values in _family_columns(c, prefix).items():
                 color = family_colors.setdefault(fam, f"C{len(family_colors) % 10}")
-                ax.plot(minutes, values, styles[k % len(styles)], color=color, lw=1.0,
+                ax.plot(xs, values, styles[k % len(styles)], color=color, lw=1.0,
                         label=fam if len(logs) == 1 else f"{lab} {fam}")
         maps = c.get("map", [])  # a curriculum step: the map, or the world draw's difficulty (worlds@0.30)
         if _family_columns(c, "level_"):  # per-family levels: the third row shows them, no label per change
@@ -104,8 +124,8 @@ def training_figure(run_dirs: Sequence[str], *, labels: Sequence[str] | None = N
         for i in range(1, len(maps)):
             if maps[i] != maps[i - 1]:
                 for ax in axes.flat:
-                    ax.axvline(minutes[i], color="grey", lw=0.6, ls=":")
-                axes[0, 0].text(minutes[i], 0.02, str(c["map"][i]), fontsize=7, rotation=90)
+                    ax.axvline(xs[i], color="grey", lw=0.6, ls=":")
+                axes[0, 0].text(xs[i], 0.02, str(c["map"][i]), fontsize=7, rotation=90)
     if target_success is not None:
         axes[0, 0].axhline(target_success, color="k", lw=0.8, ls="--")
     axes[0, 0].set(title="success rate (last 100 episodes of the stage)", ylim=(0, 1.02))
@@ -116,7 +136,7 @@ def training_figure(run_dirs: Sequence[str], *, labels: Sequence[str] | None = N
         axes[2, 0].set(title="success rate per family (its last window of episodes)", ylim=(0, 1.02))
         axes[2, 1].set(title="curriculum level per family", ylim=(-0.02, 1.02))
     for ax in axes.flat:
-        ax.set_xlabel("wall-clock minutes")
+        ax.set_xlabel(x_label)
         ax.grid(alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=7)
@@ -125,9 +145,9 @@ def training_figure(run_dirs: Sequence[str], *, labels: Sequence[str] | None = N
 
 
 def plot_runs(run_dirs: Sequence[str], out: str, *, labels: Sequence[str] | None = None,
-              target_success: float | None = 0.9, smooth: int = 5) -> str:
+              target_success: float | None = 0.9, smooth: int = 5, x: str = "minutes") -> str:
     """Writes :func:`training_figure` of the runs to ``out`` (PNG); returns ``out``."""
-    fig = training_figure(run_dirs, labels=labels, target_success=target_success, smooth=smooth)
+    fig = training_figure(run_dirs, labels=labels, target_success=target_success, smooth=smooth, x=x)
     import matplotlib.pyplot as plt  # after training_figure chose the Agg backend
     os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
     fig.savefig(out, dpi=110)
@@ -140,8 +160,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     p.add_argument("runs", nargs="+")
     p.add_argument("--out", required=True)
     p.add_argument("--labels", nargs="*")
+    p.add_argument("--x", choices=sorted(X_AXES), default="minutes", help="horizontal axis (default: minutes)")
     a = p.parse_args(argv)
-    print(plot_runs(a.runs, a.out, labels=a.labels))
+    print(plot_runs(a.runs, a.out, labels=a.labels, x=a.x))
 
 
 if __name__ == "__main__":
