@@ -71,7 +71,15 @@ def test_a_partial_merge_names_the_missing_families(tmp_path, suite, logs, capsy
     assert merge_main([str(a), str(b), "--out", str(tmp_path / "m")]) == 0
     out = capsys.readouterr().out
     assert "| corridor | 2 | 4 |" in out and "| crowd | 2 | 4 |" in out
-    assert "['office'] are in none of the parts" in out
+    assert "['office'] are in none of the parts" in out and "no per-difficulty rows" not in out
+    # a part written before suite.json had per-difficulty rows: joined, and said
+    doc = json.loads((b / "suite.json").read_text())
+    del doc["difficulties"]
+    (b / "suite.json").write_text(json.dumps(doc))
+    assert merge_main([str(a), str(b), "--out", str(tmp_path / "m")]) == 0
+    out = capsys.readouterr().out
+    assert f"note: {b} has no per-difficulty rows" in out
+    assert {r["family"] for r in json.loads((tmp_path / "m" / "suite.json").read_text())["difficulties"]} == {"corridor"}
 
 
 @pytest.mark.parametrize("change, message", [

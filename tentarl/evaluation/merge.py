@@ -31,8 +31,8 @@ Examples:
     ...            "suite": {"name": "s", "worlds": {"families": ["corridor", "crowd"]}}}
     ...     _ = (d / fam / "config.json").write_text(json.dumps(cfg))
     >>> doc = merge_suite_results([d / "crowd", d / "corridor"], out=d / "all")
-    >>> [r["family"] for r in doc["families"]], doc["missing_families"]
-    (['corridor', 'crowd'], [])
+    >>> [r["family"] for r in doc["families"]], doc["missing_families"], doc["without_difficulties"]
+    (['corridor', 'crowd'], [], [])
 """
 
 from __future__ import annotations
@@ -78,7 +78,9 @@ def merge_suite_results(folders: Sequence[str | Path], *, out: str | Path) -> di
 
     Returns:
         The joined suite document, with ``missing_families``: families the suite lists that no
-        part holds (empty when the parts make the whole suite).
+        part holds (empty when the parts make the whole suite), and ``without_difficulties``:
+        parts whose ``suite.json`` has no per-difficulty rows (written before they existed; the
+        joined ``difficulties`` then cover the other parts only).
 
     Raises:
         ValueError: fewer than two folders, a folder without ``suite.json`` or ``config.json``,
@@ -138,7 +140,8 @@ def merge_suite_results(folders: Sequence[str | Path], *, out: str | Path) -> di
               "merged_from": [{"folder": str(f), "families": c.get("families"), "output_dir": c.get("output_dir")}
                               for f, c in zip(folders, configs)]}
     atomic_write_text(json.dumps(config, indent=1, default=str), out_dir / "config.json")
-    return {**doc, "missing_families": [fam for fam in listed if fam not in seen_fam]}
+    return {**doc, "missing_families": [fam for fam in listed if fam not in seen_fam],
+            "without_difficulties": [str(f) for f, d in zip(folders, docs) if "difficulties" not in d]}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -156,6 +159,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     print((Path(args.out) / "families.md").read_text(), end="")
     if doc["missing_families"]:
         print(f"note: the suite's families {doc['missing_families']} are in none of the parts")
+    for folder in doc["without_difficulties"]:
+        print(f"note: {folder} has no per-difficulty rows (its suite.json predates them); "
+              "the joined difficulty table leaves its families out")
     return 0
 
 
