@@ -483,10 +483,20 @@ def write_suite_results(suite: Suite, logs: Mapping[str, Sequence[Any]], output_
 
 def write_suite_doc(doc: Mapping[str, Any], output_dir: str | Path) -> dict[str, str]:
     """Write a suite document (``suite``, ``policy``, ``maps``, ``families``, ``difficulties`` rows)
-    as ``suite.json`` and ``families.md`` in ``output_dir``, each file replaced whole.
+    as ``suite.json`` and ``families.md`` in ``output_dir``, each file replaced whole. A metric a
+    row lacks (files of older versions) is written as ``-``.
 
     Returns:
         ``{file name: path}``.
+
+    Examples:
+        >>> import tempfile, pathlib
+        >>> from tentarl.evaluation.suites import write_suite_doc
+        >>> row = {"family": "corridor", "worlds": 1, "episodes": 5, "success_rate": 0.4}
+        >>> d = tempfile.mkdtemp()
+        >>> files = write_suite_doc({"suite": "s", "policy": "dwa", "maps": [], "families": [row]}, d)
+        >>> pathlib.Path(files["families.md"]).read_text().splitlines()[4].split(" | ")[:5]
+        ['| corridor', '1', '5', '0.400', '-']
     """
     out = Path(output_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -497,7 +507,7 @@ def write_suite_doc(doc: Mapping[str, Any], output_dir: str | Path) -> dict[str,
              "|---" * (3 + len(_TABLE)) + "|"]
     for r in fam_rows:
         lines.append(f"| {r['family']} | {r['worlds']} | {r['episodes']} | "
-                     + " | ".join(_fmt(r[k]) for k, _ in _TABLE) + " |")
+                     + " | ".join(_fmt(r.get(k, math.nan)) for k, _ in _TABLE) + " |")
     lines += _difficulty_table(doc.get("difficulties") or [])
     atomic_write_text("\n".join(lines) + "\n", out / "families.md")
     return {"suite.json": str(out / "suite.json"), "families.md": str(out / "families.md")}
