@@ -44,3 +44,14 @@ def test_curves_against_frames_put_runs_of_other_machines_on_one_axis():
     assert training_figure([run]).axes[0].get_xlabel() == "wall-clock minutes"
     with pytest.raises(ValueError, match="x must be one of \\['frames', 'minutes'\\], got 'hours'"):
         training_figure([run], x="hours")
+
+
+def test_the_cli_names_a_run_without_a_log(tmp_path, capsys):
+    from tentarl.training.plots import main
+
+    assert main([str(tmp_path / "nope"), "--out", str(tmp_path / "c.png")]) == 2
+    assert "nope: no log.csv" in capsys.readouterr().err
+    run = str(RUNS / "tentabot_fc-seed0")
+    assert main([run, "--out", str(tmp_path / "c.png"), "--labels", "a", "b"]) == 2
+    assert "2 labels for 1 runs" in capsys.readouterr().err
+    assert main([run, "--out", str(tmp_path / "c.png"), "--x", "frames"]) == 0 and (tmp_path / "c.png").is_file()

@@ -14,6 +14,7 @@ import argparse
 import csv
 import math
 import os
+import sys
 from collections.abc import Sequence
 
 from tentarl.training.run_folder import LOG_NAME
@@ -155,15 +156,28 @@ def plot_runs(run_dirs: Sequence[str], out: str, *, labels: Sequence[str] | None
     return out
 
 
-def main(argv: Sequence[str] | None = None) -> None:
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m tentarl.training.plots RUN_DIR... --out PNG``; exit 2 naming a run without a usable log."""
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("runs", nargs="+")
     p.add_argument("--out", required=True)
     p.add_argument("--labels", nargs="*")
     p.add_argument("--x", choices=sorted(X_AXES), default="minutes", help="horizontal axis (default: minutes)")
     a = p.parse_args(argv)
-    print(plot_runs(a.runs, a.out, labels=a.labels, x=a.x))
+    for run in a.runs:
+        if not os.path.isfile(os.path.join(run, LOG_NAME)):
+            print(f"error: {run}: no {LOG_NAME} (a tentarl-train run folder)", file=sys.stderr)
+            return 2
+    if a.labels and len(a.labels) != len(a.runs):
+        print(f"error: --labels: {len(a.labels)} labels for {len(a.runs)} runs", file=sys.stderr)
+        return 2
+    try:
+        print(plot_runs(a.runs, a.out, labels=a.labels, x=a.x))
+    except KeyError as e:  # a log.csv without a column the curves need
+        print(f"error: a log.csv of {a.runs} has no column {e}", file=sys.stderr)
+        return 2
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())
