@@ -112,6 +112,12 @@ def test_bad_parts_are_refused_naming_them(tmp_path, suite, logs, capsys):
     (other / "config.json").write_text((a / "config.json").read_text())
     with pytest.raises(ValueError, match=r"holds policy 'dwa', .*a 'teb'"):
         merge_suite_results([a, other], out=tmp_path / "m")
+    broken = _part(tmp_path, suite, logs, ["crowd"], "broken")
+    doc = json.loads((broken / "suite.json").read_text())
+    del doc["families"][0]["family"]
+    (broken / "suite.json").write_text(json.dumps(doc))
+    with pytest.raises(ValueError, match=r"broken: suite.json has a families row without 'family'"):
+        merge_suite_results([a, broken], out=tmp_path / "m")
     assert merge_main([str(a), str(tmp_path / "nowhere"), "--out", str(tmp_path / "m")]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and "nowhere: no suite.json" in err

@@ -94,7 +94,11 @@ def merge_suite_results(folders: Sequence[str | Path], *, out: str | Path) -> di
         raise ValueError(f"merge: at least two folders are needed, got {len(folders)}")
     docs, configs = [], []
     for f in folders:
-        docs.append(read_suite_results(f))
+        doc = read_suite_results(f)
+        for key, name in (("maps", "map"), ("families", "family")):
+            if any(not isinstance(r, dict) or name not in r for r in doc.get(key) or []):
+                raise ValueError(f"{f}: suite.json has a {key} row without {name!r}")
+        docs.append(doc)
         path = Path(f) / "config.json"
         if not path.is_file():
             raise ValueError(f"{f}: no config.json (the settings of a tentarl-eval run)")
