@@ -62,7 +62,7 @@ def test_no_yaml_copy_of_the_defaults():
     (["env.max_steps=0"], r"env.max_steps must be a positive int"),
     (["ppo=turbo"], r"ppo/turbo"),
     (["recipe=nope"], r"recipe/nope"),
-    (["protocol=nope"], r"protocol/nope.*worlds worlds_patrol worlds_patrol_levels worlds_social"),
+    (["protocol=nope"], r"protocol/nope.*worlds worlds_patrol worlds_patrol_levels worlds_patrol_uniform worlds_social"),
 ])
 def test_type_key_and_range_errors_name_the_value(overrides, match):
     with pytest.raises(ConfigError, match=match):
@@ -127,6 +127,23 @@ def test_protocol_worlds_patrol_levels_only_adds_a_level_per_family():
     assert levels == load_config(["recipe=tentabot_fc", "protocol=worlds_patrol", "protocol_name=worlds_patrol_levels",
                                   "curriculum.worlds.per_family=true", "curriculum.worlds.window=50"])
     assert patrol.curriculum.worlds.per_family is False
+
+
+def test_protocol_worlds_patrol_uniform_draws_every_difficulty_from_the_first_frame():
+    import random
+
+    from tentarl.training.curriculum import WorldCurriculum
+
+    uniform = load_config(["recipe=tentabot_fc", "protocol=worlds_patrol_uniform"])
+    assert uniform == load_config(["recipe=tentabot_fc", "protocol=worlds_patrol", "protocol_name=worlds_patrol_uniform",
+                                   "curriculum.worlds.start_difficulty=1.0", "curriculum.worlds.spread=1.0",
+                                   "curriculum.worlds.lower_at=null"])
+    cur = WorldCurriculum(uniform.curriculum.worlds)
+    names = cur.worlds(num_envs=400, rng=random.Random(0))
+    difficulties = [float(n.rsplit("@", 1)[1]) for n in names]
+    assert min(difficulties) < 0.05 and max(difficulties) > 0.95
+    cur.record(frames=1, successes=[False] * uniform.curriculum.worlds.window)  # a failed window lowers nothing
+    assert cur.level == 1.0
 
 
 # ------------------------------------------------------------------------------ run folders
