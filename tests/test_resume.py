@@ -116,3 +116,25 @@ def test_stop_at_a_stage_boundary_then_continue(uninterrupted, tmp_path):
     second = train(_config(3), output_dir=tmp_path)
     assert second["resumed"] and second["frames"] == 3 * FPB
     _compare_runs(uninterrupted, tmp_path)
+
+
+def test_snapshots_hold_the_policy_at_each_multiple_of_their_frames(uninterrupted, tmp_path):
+    """A 3-iteration run that keeps a snapshot every 2 batches: the one at 2 batches is the final
+    policy of a 2-iteration run (same seed, bit for bit), stripped like a shipped policy, and
+    evaluation loads it."""
+    from tentarl.evaluation.policies import resolve_policy
+    from tentarl.training.pretrained import KEEP_KEYS
+
+    folder = tmp_path / "snap"
+    train(load_config([*BASE, f"total_frames={3 * FPB}", f"snapshot_every_frames={2 * FPB}"]), output_dir=folder)
+    snaps = sorted(p.name for p in (folder / "snapshots").iterdir())
+    assert snaps == [f"frames_{2 * FPB:010d}.pt"]
+    snap = load_checkpoint(folder / "snapshots" / snaps[0])
+    assert set(snap) <= set(KEEP_KEYS) and "optim" not in snap and snap["frames"] == 2 * FPB
+    two = tmp_path / "two"
+    train(_config(2), output_dir=two)
+    _assert_same(snap["policy"], load_checkpoint(two / "checkpoint.pt")["policy"], "policy")
+    source = resolve_policy(str(folder / "snapshots" / snaps[0]))
+    assert source.kind == "checkpoint" and source.spec is not None
+    with pytest.raises(Exception, match="snapshot_every_frames must be an int >= 1"):
+        load_config([*BASE, "snapshot_every_frames=0"])

@@ -264,6 +264,10 @@ class TrainConfig:
             :data:`RESUME_MAY_CHANGE` settings may differ from the checkpoint's); ``false``: start
             over, moving a previous run's files to ``<output_dir>/previous/<UTC time>/``.
         time_limit_minutes: stop (and checkpoint) after this much training time in this process.
+        snapshot_every_frames: every time the run passes a multiple of this many frames, keep the
+            policy as it is then in ``<output_dir>/snapshots/frames_<frames>.pt`` (a stripped
+            checkpoint, as a shipped policy: ``tentarl-eval policy=<that file>``), so that one run
+            gives the policy at several budgets; ``None``: none kept.
 
     Examples:
         >>> from tentarl.training import TrainConfig
@@ -302,6 +306,7 @@ class TrainConfig:
     progress: bool = True
     resume: bool = True
     time_limit_minutes: float | None = None
+    snapshot_every_frames: int | None = None
 
     def __post_init__(self) -> None:
         if self.time_limit_minutes is not None and not self.time_limit_minutes > 0:
@@ -326,6 +331,8 @@ class TrainConfig:
         if self.logger not in LOGGERS:
             raise ValueError(f"logger must be one of {sorted(LOGGERS)}, got {self.logger!r}")
         _check_int("train", "checkpoint_interval", self.checkpoint_interval, 1)
+        if self.snapshot_every_frames is not None:
+            _check_int("train", "snapshot_every_frames", self.snapshot_every_frames, 1)
         if self.start_method not in ("forkserver", "spawn", "fork"):
             raise ValueError(f"start_method must be 'forkserver', 'spawn' or 'fork', got {self.start_method!r}")
         for name in ("threads", "update_threads"):
@@ -387,6 +394,7 @@ RESUME_MAY_CHANGE: frozenset[str] = frozenset({
     "recipe_name", "protocol_name", "ppo.name", "ppo.num_workers", "total_frames", "device", "env_device",
     "backend", "sync_free", "collector", "ray_address", "threads", "update_threads", "start_method",
     "output_dir", "log_interval", "logger", "checkpoint_interval", "progress", "resume", "time_limit_minutes",
+    "snapshot_every_frames",
 })
 
 

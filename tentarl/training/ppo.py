@@ -29,6 +29,7 @@ from torchrl.objectives.value import GAE
 from tentarl.files import atomic_write, atomic_write_json
 from tentarl.models import PolicySpec, build_actor_critic
 from tentarl.training.checkpoint import CHECKPOINT_NAME, load_checkpoint, save_checkpoint
+from tentarl.training.pretrained import strip_checkpoint
 from tentarl.config import ConfigError
 from tentarl.training.config import TrainConfig, resume_conflicts
 from tentarl.training.curriculum import make_curriculum, world_family
@@ -37,7 +38,7 @@ from tentarl.training.run_folder import CONFIG_NAME, SUMMARY_NAME, set_aside_pre
 from tentarl.training.stats import episode_stats, episode_worlds
 from tentarl.transforms import FRAMES_KEY, VECTOR_KEYS
 
-__all__ = ["make_training_env", "episode_stats", "PPOTrainer", "train", "use_start_method"]
+__all__ = ["make_training_env", "episode_stats", "PPOTrainer", "train", "use_start_method", "SNAPSHOT_DIR"]
 
 
 def make_training_env(config: TrainConfig, map_name: str, *, num_envs: int, seed: int) -> TransformedEnv:
@@ -78,6 +79,9 @@ def _collector_worker_env_factory(config: TrainConfig, map_name: str, num_envs: 
 
 
 #: What a forkserver imports once, before it forks the collector's workers.
+#: the run folder's sub-folder of policy snapshots (``TrainConfig.snapshot_every_frames``)
+SNAPSHOT_DIR = "snapshots"
+
 FORKSERVER_PRELOAD = ("torch", "torchrl.envs", "tentarl.envs", "tentarl.transforms", "tentarl.training.ppo")
 
 
@@ -261,6 +265,18 @@ class PPOTrainer:
         """Writes ``checkpoint.pt`` atomically."""
         save_checkpoint(self.state_dict(), os.path.join(self.output_dir, CHECKPOINT_NAME))
 
+    def snapshot_path(self, frames: int) -> str:
+        """Where the policy snapshot at ``frames`` frames goes (``config.snapshot_every_frames``)."""
+        return os.path.join(self.output_dir, SNAPSHOT_DIR, f"frames_{frames:010d}.pt")
+
+    def _keep_snapshot(self, frames_before: int) -> None:
+        """Writes a snapshot when the last iteration passed a multiple of ``snapshot_every_frames``."""
+        every = self.config.snapshot_every_frames
+        if every is None or self.frames // every == frames_before // every:
+            return
+        os.makedirs(os.path.join(self.output_dir, SNAPSHOT_DIR), exist_ok=True)
+        save_checkpoint(strip_checkpoint(self.state_dict()), self.snapshot_path(self.frames))
+
     def _write_config(self) -> None:
         import yaml
 
@@ -379,6 +395,7 @@ class PPOTrainer:
                         t_done = time.monotonic()
                         self.frames += frames
                         self.iteration += 1
+                        self._keep_snapshot(self.frames - frames)
                         self.elapsed += t_done - t_iter
                         self.curriculum.record(frames=frames, successes=stats["success"],
                                                families=self._episode_families(batch))
