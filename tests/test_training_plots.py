@@ -32,7 +32,13 @@ def test_per_family_columns_add_a_row_with_a_line_per_family(tmp_path):
     success, levels = ([line for line in ax.lines if not line.get_label().startswith("_")]  # not the stage marks
                        for ax in fig.axes[4:])
     assert sorted(line.get_label() for line in success) == ["levels crowd", "levels rooms"]
-    assert [list(line.get_ydata()) for line in levels] == [[0.0] * 5, [0.0, 0.1, 0.2, 0.3, 0.4]]
+    per_family = [line for line in levels if not line.get_label().endswith("(one level)")]
+    assert [list(line.get_ydata()) for line in per_family] == [[0.0] * 5, [0.0, 0.1, 0.2, 0.3, 0.4]]
+    # the run with one shared level shows it, read from its map column (worlds@0.30)
+    (one,) = [line for line in levels if line.get_label() == "shared (one level)"]
+    maps = read_log(RUNS / "tentabot_fc-seed0")["map"]
+    assert list(one.get_ydata()) == [float(m.split("@")[1]) for m in maps]
+    assert max(one.get_ydata()) > 0.0
 
 
 def test_curves_against_frames_put_runs_of_other_machines_on_one_axis():

@@ -60,6 +60,17 @@ def _smooth(values: list[float], k: int) -> list[float]:
     return out
 
 
+def _shared_level(map_name: object) -> float | None:
+    """The level of a world curriculum's draw named ``worlds@0.30`` (``None`` for a map name)."""
+    text = str(map_name)
+    if text.startswith("worlds@"):
+        try:
+            return float(text[len("worlds@"):])
+        except ValueError:
+            return None
+    return None
+
+
 def _family_columns(cols: dict[str, list], prefix: str) -> dict[str, list]:
     return {k[len(prefix):]: v for k, v in cols.items() if k.startswith(prefix)}
 
@@ -69,7 +80,8 @@ def training_figure(run_dirs: Sequence[str], *, labels: Sequence[str] | None = N
     """The curves of the runs as a matplotlib figure: 2 x 2 panels (success, return,
     failure/timeout, frames/s), and a third row (each family's success window, each family's
     level) when a run's log has the per-family columns (``success_window_<family>``,
-    ``level_<family>``; colour: the family, line style: the run).
+    ``level_<family>``; colour: the family, line style: the run). A run with one shared level
+    (``map`` = ``worlds@0.30``) shows that level in the level panel.
 
     Args:
         run_dirs: run folders (``log.csv`` each).
@@ -120,6 +132,10 @@ def training_figure(run_dirs: Sequence[str], *, labels: Sequence[str] | None = N
                 ax.plot(xs, values, styles[k % len(styles)], color=color, lw=1.0,
                         label=fam if len(logs) == 1 else f"{lab} {fam}")
         maps = c.get("map", [])  # a curriculum step: the map, or the world draw's difficulty (worlds@0.30)
+        shared = [_shared_level(m) for m in maps]
+        if per_family and not _family_columns(c, "level_") and any(v is not None for v in shared):
+            axes[2, 1].plot(xs, [float("nan") if v is None else v for v in shared], styles[k % len(styles)],
+                            color=col, lw=1.2, drawstyle="steps-post", label=f"{lab} (one level)")
         if _family_columns(c, "level_"):  # per-family levels: the third row shows them, no label per change
             maps = []
         for i in range(1, len(maps)):
@@ -135,7 +151,7 @@ def training_figure(run_dirs: Sequence[str], *, labels: Sequence[str] | None = N
     axes[1, 1].set(title="frames/s incl. updates")
     if per_family:
         axes[2, 0].set(title="success rate per family (its last window of episodes)", ylim=(0, 1.02))
-        axes[2, 1].set(title="curriculum level per family", ylim=(-0.02, 1.02))
+        axes[2, 1].set(title="curriculum level (per family, or a run's one level)", ylim=(-0.02, 1.02))
     for ax in axes.flat:
         ax.set_xlabel(x_label)
         ax.grid(alpha=0.3)
