@@ -78,10 +78,10 @@ def _collector_worker_env_factory(config: TrainConfig, map_name: str, num_envs: 
     return _env_factory(config, map_name, num_envs, seed)
 
 
-#: What a forkserver imports once, before it forks the collector's workers.
-#: the run folder's sub-folder of policy snapshots (``TrainConfig.snapshot_every_frames``)
+#: The run folder's sub-folder of policy snapshots (``TrainConfig.snapshot_every_frames``).
 SNAPSHOT_DIR = "snapshots"
 
+#: What a forkserver imports once, before it forks the collector's workers.
 FORKSERVER_PRELOAD = ("torch", "torchrl.envs", "tentarl.envs", "tentarl.transforms", "tentarl.training.ppo")
 
 
