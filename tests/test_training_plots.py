@@ -41,6 +41,17 @@ def test_per_family_columns_add_a_row_with_a_line_per_family(tmp_path):
     assert max(one.get_ydata()) > 0.0
 
 
+def test_a_logged_level_column_is_what_the_level_panel_shows(tmp_path):
+    run = tmp_path / "run"
+    run.mkdir()
+    src = (RUNS / "tentabot_fc-seed0" / "log.csv").read_text().splitlines()[:6]
+    (run / "log.csv").write_text("\n".join([src[0] + ",success_window_crowd,level"]
+                                           + [r + f",0.5,0.{k}" for k, r in enumerate(src[1:])]) + "\n")
+    fig = training_figure([run], labels=["one"])
+    (one,) = [line for line in fig.axes[5].lines if line.get_label() == "one (one level)"]
+    assert list(one.get_ydata()) == [0.0, 0.1, 0.2, 0.3, 0.4]  # the column, not the map labels (all worlds@0.00)
+
+
 def test_curves_against_frames_put_runs_of_other_machines_on_one_axis():
     run = RUNS / "tentabot_fc-seed0"
     fig = training_figure([run], x="frames")
@@ -61,3 +72,9 @@ def test_the_cli_names_a_run_without_a_log(tmp_path, capsys):
     assert main([run, "--out", str(tmp_path / "c.png"), "--labels", "a", "b"]) == 2
     assert "2 labels for 1 runs" in capsys.readouterr().err
     assert main([run, "--out", str(tmp_path / "c.png"), "--x", "frames"]) == 0 and (tmp_path / "c.png").is_file()
+    thin = tmp_path / "thin"
+    thin.mkdir()
+    (thin / "log.csv").write_text("frames,time,success_rate_window\n10,1,0.5\n")
+    assert main([str(thin), "--out", str(tmp_path / "t.png")]) == 2
+    err = capsys.readouterr().err
+    assert f"{thin / 'log.csv'} has no column episode_return, timeout_rate, fps, failure_rate" in err

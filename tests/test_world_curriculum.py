@@ -195,6 +195,7 @@ def test_a_ppo_run_on_the_world_distribution_draws_fresh_worlds_and_resumes(tmp_
     assert all(parse_world_name(n).family in ("corridor", "crowd") for d in drawn for n in d)
     rows = list(csv.DictReader(open(tmp_path / "log.csv")))
     assert [r["map"] for r in rows] == ["worlds@0.00"] * 3
+    assert [float(r["level"]) for r in rows] == [trainer.curriculum.level] * 3 == [0.0] * 3  # the one level, logged
     # the per-family success windows: a column each, and the episodes go to their world's family
     assert {"success_window_corridor", "success_window_crowd"} <= set(rows[0])
     assert set(summary["success_window_by_family"]) == {"corridor", "crowd"}
@@ -228,6 +229,7 @@ def test_a_ppo_run_with_per_family_levels_hands_each_episode_to_its_family(tmp_p
     assert set(summary["level_by_family"]) == {"corridor", "crowd"}
     rows = list(csv.DictReader(open(tmp_path / "log.csv")))
     assert {"level_corridor", "level_crowd", "success_window_corridor"} <= set(rows[0])
+    assert "level" not in rows[0]  # a level per family: no shared one
 
 
 def test_paper_style_stages_take_generated_world_names_and_name_bad_ones():

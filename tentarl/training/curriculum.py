@@ -12,7 +12,8 @@ Two curricula share one small interface, read by the trainer:
 - ``stage``, ``map_name`` (a label for the logs), ``success_rate``, ``family_success_rates``
   (the success rate of the last ``window`` episodes of each family, for the log; empty for the
   map curriculum), ``family_levels`` (each family's level with ``per_family``, else empty),
-  ``stage_episodes``, ``history``; ``state_dict()`` / ``load_state_dict()`` to resume.
+  ``level_columns`` (the level(s) as log columns: ``level``, or ``level_<family>`` with
+  ``per_family``; empty for the map curriculum), ``stage_episodes``, ``history``; ``state_dict()`` / ``load_state_dict()`` to resume.
 
 :class:`Curriculum` walks the fixed map stages of a
 :class:`~tentarl.training.config.CurriculumConfig` (the paper's five-map preset,
@@ -37,7 +38,33 @@ import torch
 if TYPE_CHECKING:  # the config module imports this one (WorldCurriculumConfig)
     from tentarl.training.config import CurriculumConfig
 
-__all__ = ["Curriculum", "WorldCurriculumConfig", "WorldCurriculum", "make_curriculum", "world_family"]
+__all__ = ["Curriculum", "WorldCurriculumConfig", "WorldCurriculum", "make_curriculum", "world_family",
+           "draw_label", "draw_label_level"]
+
+#: The prefix of a world curriculum's draw label in the logs (``worlds@0.30``).
+DRAW_PREFIX = "worlds@"
+
+
+def draw_label(level: float) -> str:
+    """The log label of a draw of worlds at ``level`` (the ``map`` column of ``log.csv``).
+
+    Examples:
+        >>> from tentarl.training.curriculum import draw_label, draw_label_level
+        >>> draw_label(0.3), draw_label_level("worlds@0.30"), draw_label_level("t0s")
+        ('worlds@0.30', 0.3, None)
+    """
+    return f"{DRAW_PREFIX}{level:.2f}"
+
+
+def draw_label_level(label: object) -> float | None:
+    """The level in a :func:`draw_label` (``None`` for a map name or anything else)."""
+    text = str(label)
+    if not text.startswith(DRAW_PREFIX):
+        return None
+    try:
+        return float(text[len(DRAW_PREFIX):])
+    except ValueError:
+        return None
 
 
 def world_family(name: str) -> str:
@@ -112,6 +139,11 @@ class Curriculum:
 
     @property
     def family_levels(self) -> dict[str, float]:
+        """Empty: the map stages have no difficulty levels."""
+        return {}
+
+    @property
+    def level_columns(self) -> dict[str, float]:
         """Empty: the map stages have no difficulty levels."""
         return {}
 
@@ -315,7 +347,15 @@ class WorldCurriculum:
         """A label of the current draw for the logs (``worlds@<level>``; with ``per_family``
         the mean of the families' levels, which the log has one by one)."""
         level = sum(self.family_levels.values()) / len(self.family_levels) if self.family_levels else self.level
-        return f"worlds@{level:.2f}"
+        return draw_label(level)
+
+    @property
+    def level_columns(self) -> dict[str, float]:
+        """The level(s) now, as ``log.csv`` columns: ``{"level": ...}``, or with ``per_family``
+        ``{"level_<family>": ...}`` for every family."""
+        if self.family_levels:
+            return {f"level_{f}": level for f, level in self.family_levels.items()}
+        return {"level": self.level}
 
     @property
     def success_rate(self) -> float:

@@ -17,6 +17,7 @@ import os
 import sys
 from collections.abc import Sequence
 
+from tentarl.training.curriculum import draw_label_level
 from tentarl.training.run_folder import LOG_NAME
 
 __all__ = ["read_log", "training_figure", "plot_runs", "X_AXES"]
@@ -60,15 +61,24 @@ def _smooth(values: list[float], k: int) -> list[float]:
     return out
 
 
-def _shared_level(map_name: object) -> float | None:
-    """The level of a world curriculum's draw named ``worlds@0.30`` (``None`` for a map name)."""
-    text = str(map_name)
-    if text.startswith("worlds@"):
-        try:
-            return float(text[len("worlds@"):])
-        except ValueError:
-            return None
-    return None
+#: The columns every run's log needs for the curves (plus the x axis's, and ``failure_rate`` or,
+#: in logs before the outcome keys, ``collision_rate``).
+CURVE_COLUMNS = ("success_rate_window", "episode_return", "timeout_rate", "fps")
+
+
+def missing_columns(cols: dict[str, list], *, x: str = "minutes") -> list[str]:
+    """The columns :func:`training_figure` needs that a log (:func:`read_log`) lacks.
+
+    Examples:
+        >>> from tentarl.training.plots import missing_columns
+        >>> missing_columns({"frames": [], "time": [], "fps": []}, x="frames")
+        ['success_rate_window', 'episode_return', 'timeout_rate', 'failure_rate']
+    """
+    need = [X_AXES[x][0], *CURVE_COLUMNS]
+    out = [k for k in need if k not in cols]
+    if "failure_rate" not in cols and "collision_rate" not in cols:
+        out.append("failure_rate")
+    return out
 
 
 def _family_columns(cols: dict[str, list], prefix: str) -> dict[str, list]:
@@ -81,7 +91,8 @@ def training_figure(run_dirs: Sequence[str], *, labels: Sequence[str] | None = N
     failure/timeout, frames/s), and a third row (each family's success window, each family's
     level) when a run's log has the per-family columns (``success_window_<family>``,
     ``level_<family>``; colour: the family, line style: the run). A run with one shared level
-    (``map`` = ``worlds@0.30``) shows that level in the level panel.
+    shows it in the level panel (its ``level`` column; in logs written before that column, the
+    level of each draw of worlds, from the ``map`` column: ``worlds@0.30``).
 
     Args:
         run_dirs: run folders (``log.csv`` each).
@@ -132,9 +143,10 @@ def training_figure(run_dirs: Sequence[str], *, labels: Sequence[str] | None = N
                 ax.plot(xs, values, styles[k % len(styles)], color=color, lw=1.0,
                         label=fam if len(logs) == 1 else f"{lab} {fam}")
         maps = c.get("map", [])  # a curriculum step: the map, or the world draw's difficulty (worlds@0.30)
-        shared = [_shared_level(m) for m in maps]
-        if per_family and not _family_columns(c, "level_") and any(v is not None for v in shared):
-            axes[2, 1].plot(xs, [float("nan") if v is None else v for v in shared], styles[k % len(styles)],
+        # one shared level: its log column, or (logs written before it) the level of each draw's label
+        shared = c.get("level") or [draw_label_level(m) for m in maps]
+        if per_family and not _family_columns(c, "level_") and any(isinstance(v, float) for v in shared):
+            axes[2, 1].plot(xs, [v if isinstance(v, float) else float("nan") for v in shared], styles[k % len(styles)],
                             color=col, lw=1.2, drawstyle="steps-post", label=f"{lab} (one level)")
         if _family_columns(c, "level_"):  # per-family levels: the third row shows them, no label per change
             maps = []
@@ -187,11 +199,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     if a.labels and len(a.labels) != len(a.runs):
         print(f"error: --labels: {len(a.labels)} labels for {len(a.runs)} runs", file=sys.stderr)
         return 2
-    try:
-        print(plot_runs(a.runs, a.out, labels=a.labels, x=a.x))
-    except KeyError as e:  # a log.csv without a column the curves need
-        print(f"error: a log.csv of {a.runs} has no column {e}", file=sys.stderr)
-        return 2
+    for run in a.runs:
+        missing = missing_columns(read_log(run), x=a.x)
+        if missing:
+            print(f"error: {os.path.join(run, LOG_NAME)} has no column {', '.join(missing)}", file=sys.stderr)
+            return 2
+    print(plot_runs(a.runs, a.out, labels=a.labels, x=a.x))
     return 0
 
 

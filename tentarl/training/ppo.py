@@ -395,10 +395,10 @@ class PPOTrainer:
                         t_done = time.monotonic()
                         self.frames += frames
                         self.iteration += 1
-                        self._keep_snapshot(self.frames - frames)
                         self.elapsed += t_done - t_iter
                         self.curriculum.record(frames=frames, successes=stats["success"],
                                                families=self._episode_families(batch))
+                        self._keep_snapshot(self.frames - frames)
                         last = self._log_row(stats, losses, frames, t_iter, t_collected, t_done, map_name)
                         bar.update(self.frames, success=self.curriculum.success_rate
                                    if self.curriculum.stage_episodes else float("nan"))
@@ -466,7 +466,7 @@ class PPOTrainer:
             **{f"reward_{k}": v for k, v in stats["reward_terms"].items()},
             "success_rate_window": self.curriculum.success_rate,
             **{f"success_window_{f}": r for f, r in self.curriculum.family_success_rates.items()},
-            **{f"level_{f}": level for f, level in self.curriculum.family_levels.items()},
+            **self.curriculum.level_columns,
             "lr": self.optim.param_groups[0]["lr"],
             **losses,
         }
