@@ -62,7 +62,10 @@ def onnx_available() -> bool:
 
 
 class DeployedPolicy(nn.Module):
-    """Greedy policy: ``(frames, target, previous_action) -> (action index, logits)``.
+    """Greedy policy: ``(frames, target, previous_action[, surround]) -> (action index, logits)``.
+
+    The inputs after the frames are the spec's ``vector_keys`` in order; ``surround`` only for an
+    observation with ``surround_sectors``.
 
     Examples:
         >>> import torch
@@ -78,8 +81,11 @@ class DeployedPolicy(nn.Module):
         super().__init__()
         self.policy = policy
 
-    def forward(self, frames: torch.Tensor, target: torch.Tensor, previous_action: torch.Tensor):
-        logits = self.policy(frames, target, previous_action)
+    def forward(self, frames: torch.Tensor, target: torch.Tensor, previous_action: torch.Tensor,
+                surround: torch.Tensor | None = None):
+        # named inputs, not *vectors: the ONNX exporter maps dynamic axes onto argument names
+        vectors = (target, previous_action) if surround is None else (target, previous_action, surround)
+        logits = self.policy(frames, *vectors)
         return logits.argmax(dim=-1), logits
 
 
@@ -180,11 +186,9 @@ def export_policy(
         if not onnx_available():
             raise ValueError("onnx=True but the 'onnx' package is not installed (pip install onnx onnxscript)")
         onnx_path = os.path.join(out, "policy.onnx")
-        torch.onnx.export(module, example, onnx_path, input_names=["frames", "target", "previous_action"],
-                          output_names=["action", "logits"],
-                          dynamic_axes={"frames": {0: "batch"}, "target": {0: "batch"},
-                                        "previous_action": {0: "batch"}, "action": {0: "batch"},
-                                        "logits": {0: "batch"}},
+        inputs = ["frames", *spec.vector_keys]
+        torch.onnx.export(module, example, onnx_path, input_names=inputs, output_names=["action", "logits"],
+                          dynamic_axes={name: {0: "batch"} for name in (*inputs, "action", "logits")},
                           external_data=False)  # one self-contained file: no policy.onnx.data beside it
         written["onnx"] = onnx_path
     else:

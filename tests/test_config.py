@@ -62,7 +62,7 @@ def test_no_yaml_copy_of_the_defaults():
     (["env.max_steps=0"], r"env.max_steps must be a positive int"),
     (["ppo=turbo"], r"ppo/turbo"),
     (["recipe=nope"], r"recipe/nope"),
-    (["protocol=nope"], r"protocol/nope.*worlds worlds_patrol worlds_patrol_levels worlds_patrol_uniform worlds_social"),
+    (["protocol=nope"], r"protocol/nope.*worlds worlds_patrol worlds_patrol_levels worlds_patrol_surround worlds_patrol_uniform worlds_social"),
 ])
 def test_type_key_and_range_errors_name_the_value(overrides, match):
     with pytest.raises(ConfigError, match=match):
@@ -144,6 +144,16 @@ def test_protocol_worlds_patrol_uniform_draws_every_difficulty_from_the_first_fr
     assert min(difficulties) < 0.05 and max(difficulties) > 0.95
     cur.record(frames=1, successes=[False] * uniform.curriculum.worlds.window)  # a failed window lowers nothing
     assert cur.level == 1.0
+
+
+def test_protocol_worlds_patrol_surround_adds_the_sectors_to_the_observation():
+    surround = load_config(["recipe=tentabot_fc", "protocol=worlds_patrol_surround"])
+    assert surround == load_config(["recipe=tentabot_fc", "protocol=worlds_patrol",
+                                    "protocol_name=worlds_patrol_surround", "observation.surround_sectors=16"])
+    assert surround.observation.vector_keys[-1] == "surround"
+    # a recipe other than tentabot_fc keeps its own observation and gains the sectors
+    laser = load_config(["recipe=laser_1dcnn_fc", "protocol=worlds_patrol_surround"])
+    assert laser.observation.kind == "laser" and laser.observation.surround_sectors == 16
 
 
 # ------------------------------------------------------------------------------ run folders

@@ -172,10 +172,14 @@ def test_who_closed_in_at_a_pedestrian_failure(scripted_checkpoint, tmp_path):
     maps = {"head_on": _with_walker("head_on", 4.0, -0.9, 0.8),
             "from_behind": _with_walker("from_behind", -0.8, 10.5, 1.6)}
     result = _evaluate(scripted_checkpoint, maps, tmp_path, max_steps=40)
-    for name, robot_closing, walker_min, walked_into in (("head_on", V, 0.3, 0.0), ("from_behind", -V, 1.0, 1.0)):
+    for name, robot_closing, walker_min, walked_into, behind in (("head_on", V, 0.3, 0.0, False),
+                                                                 ("from_behind", -V, 1.0, 1.0, True)):
         row, episodes = result[name]
         for e in episodes:
             assert e["outcome"] == "failure" and "pedestrian" in e["causes"]
             robot, walker = e["pedestrian_closing"]
             assert robot == pytest.approx(robot_closing, abs=1e-3) and walker > walker_min
-        assert (row["pedestrian_rate"], row["walked_into_rate"]) == (1.0, walked_into)
+            # the walker walks the robot's line: dead ahead (0) or dead behind (+-pi)
+            assert abs(e["pedestrian_bearing"]) == pytest.approx(math.pi if behind else 0.0, abs=0.05)
+        assert (row["pedestrian_rate"], row["walked_into_rate"], row["from_behind_rate"]) == (1.0, walked_into,
+                                                                                              float(behind))

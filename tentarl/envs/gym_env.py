@@ -100,7 +100,7 @@ class NavigationGymEnv(gym.Env):
 
     def __init__(self, map: Any = "t0s", recipe: Any = None, *, observation: str = "flat", robot: str | None = None,
                  seed: int = 0, render_mode: str | None = None, **options: Any) -> None:
-        from tentarl.envs import make_env
+        from tentarl.envs import _resolve_recipe, make_env
 
         if render_mode is not None:
             raise ValueError(f"render_mode {render_mode!r} is not supported (only None)")
@@ -109,6 +109,8 @@ class NavigationGymEnv(gym.Env):
         if recipe is None and observation != "flat":
             raise ValueError("observation='dict' needs a recipe (the raw sensors are always a Dict)")
         self.render_mode = None
+        if recipe is not None:
+            recipe = _resolve_recipe(recipe)  # once: make_env and the policy keys read the same one
         self.recipe = recipe
         self.observation_mode = observation
         options.setdefault("num_threads", 1)  # one world: a thread pool only adds hand-over cost
@@ -134,9 +136,9 @@ class NavigationGymEnv(gym.Env):
 
     # -- spaces ------------------------------------------------------------------------
     def _policy_keys(self) -> list[str]:
-        from tentarl.transforms import FRAMES_KEY, VECTOR_KEYS
+        from tentarl.transforms import FRAMES_KEY
 
-        return [FRAMES_KEY, *VECTOR_KEYS]
+        return [FRAMES_KEY, *self.recipe.observation.vector_keys]
 
     def _map_diagonal(self) -> float:
         diag = 0.0
@@ -146,7 +148,7 @@ class NavigationGymEnv(gym.Env):
         return diag
 
     def _policy_boxes(self) -> dict[str, spaces.Box]:
-        from tentarl.transforms import FRAMES_KEY
+        from tentarl.transforms import FRAMES_KEY, SURROUND_KEY
 
         spec = self._env.observation_spec
         boxes = {}
@@ -154,7 +156,7 @@ class NavigationGymEnv(gym.Env):
             shape = tuple(spec[key].shape[1:])
             bounds = _spec_bounds(spec[key])
             if bounds is None:
-                if key == FRAMES_KEY:  # every observation variant is normalised to [0, 1]
+                if key in (FRAMES_KEY, SURROUND_KEY):  # every observation variant is normalised to [0, 1]
                     bounds = np.zeros(shape), np.ones(shape)
                 elif key == "target":  # (distance, bearing)
                     bounds = np.array([0.0, -math.pi]), np.array([self._map_diagonal(), math.pi])

@@ -86,6 +86,9 @@ class EpisodeLog:
             each was closing in on the other when the action that ended the episode began (m/s
             along the line between them, the nearest pedestrian; robot: its commanded forward
             speed, pedestrian: its velocity); ``None`` otherwise. See :attr:`walked_into`.
+        pedestrian_bearing: for the same failures, where that nearest pedestrian was seen from
+            the robot at that moment: its yaw in the robot frame R (radians in ``[-pi, pi]``, 0
+            ahead, positive to the left); ``None`` otherwise. See :attr:`hit_from_behind`.
 
     Examples:
         >>> from tentarl.evaluation.metrics import EpisodeLog
@@ -110,6 +113,7 @@ class EpisodeLog:
     causes: tuple[str, ...] = ()
     pedestrian_tracks: tuple[tuple[tuple[float, float], ...], ...] = field(default=(), repr=False)
     pedestrian_closing: tuple[float, float] | None = None
+    pedestrian_bearing: float | None = None
 
     def __post_init__(self) -> None:
         if self.outcome not in OUTCOMES:
@@ -139,6 +143,14 @@ class EpisodeLog:
             if "pedestrian" not in self.causes:
                 raise ValueError("pedestrian_closing given for an episode whose failure involved no pedestrian")
             object.__setattr__(self, "pedestrian_closing", closing)
+        if self.pedestrian_bearing is not None:
+            bearing = self.pedestrian_bearing
+            if isinstance(bearing, bool) or not isinstance(bearing, (int, float)) or not math.isfinite(bearing) \
+                    or abs(bearing) > math.pi + 1e-6:
+                raise ValueError(f"pedestrian_bearing must be a yaw in [-pi, pi] (radians), got {bearing!r}")
+            if "pedestrian" not in self.causes:
+                raise ValueError("pedestrian_bearing given for an episode whose failure involved no pedestrian")
+            object.__setattr__(self, "pedestrian_bearing", float(bearing))
 
     @property
     def time(self) -> float:
@@ -170,6 +182,23 @@ class EpisodeLog:
         return robot <= ROBOT_CLOSING_MAX and walker > robot
 
     @property
+    def hit_from_behind(self) -> bool:
+        """A pedestrian failure whose walker was behind the robot's side line (``|bearing| > pi / 2``)
+        when the last action began: outside the half-plane ahead that the forward-driving robot's
+        motion primitives cover.
+
+        Examples:
+            >>> from tentarl.evaluation.metrics import EpisodeLog
+            >>> hit = dict(outcome="failure", causes=("pedestrian",), steps=9, dt=0.15, path_length=1.0,
+            ...            shortest_path=4.0)
+            >>> EpisodeLog(**hit, pedestrian_bearing=2.8).hit_from_behind
+            True
+            >>> EpisodeLog(**hit, pedestrian_bearing=-0.4).hit_from_behind
+            False
+        """
+        return self.pedestrian_bearing is not None and abs(self.pedestrian_bearing) > math.pi / 2
+
+    @property
     def closest_pedestrian(self) -> float:
         """The smallest distance to any pedestrian during the episode (``inf`` if none)."""
         return min(self.pedestrian_distance, default=math.inf)
@@ -185,6 +214,7 @@ class EpisodeLog:
             "positions": [list(p) for p in self.positions],
             "pedestrian_distance": [_finite_or_none(d) for d in self.pedestrian_distance],
             "pedestrian_closing": list(self.pedestrian_closing) if self.pedestrian_closing is not None else None,
+            "pedestrian_bearing": self.pedestrian_bearing,
         }
 
 
@@ -286,7 +316,9 @@ def summarize(logs: Sequence[EpisodeLog], *, personal_space: tuple[float, float]
     ``pedestrian_rate`` (fractions of all episodes), each with its ``*_lo`` / ``*_hi`` 95%
     Wilson bounds, as are ``static_failure_rate`` (failures involving no pedestrian: walls,
     furniture) and ``walked_into_rate`` (the part of ``pedestrian_rate`` in which a walker
-    walked into a robot that was not closing in, :attr:`EpisodeLog.walked_into`); ``time_to_goal`` and ``path_length``
+    walked into a robot that was not closing in, :attr:`EpisodeLog.walked_into`) and
+    ``from_behind_rate`` (the part of ``pedestrian_rate`` with the walker behind the robot's side
+    line, :attr:`EpisodeLog.hit_from_behind`); ``time_to_goal`` and ``path_length``
     (mean over successes, with ``*_std``; NaN without successes); ``spl``;
     ``closest_pedestrian`` (mean of the per-episode minima over episodes that had a pedestrian;
     NaN if none) and ``min_closest_pedestrian``; ``personal_space_time`` and
@@ -313,6 +345,7 @@ def summarize(logs: Sequence[EpisodeLog], *, personal_space: tuple[float, float]
     shares = {f"{cause}_rate": (lambda e, c=cause: c in e.causes) for cause in FAILURE_CAUSES}
     shares["static_failure_rate"] = lambda e: e.outcome == "failure" and "pedestrian" not in e.causes
     shares["walked_into_rate"] = lambda e: e.walked_into
+    shares["from_behind_rate"] = lambda e: e.hit_from_behind
     for key, counts in shares.items():
         k = sum(1 for e in logs if counts(e))
         lo, hi = wilson_interval(k, len(logs))

@@ -43,7 +43,7 @@ COLUMNS = (
     "success_rate", "success_rate_lo", "success_rate_hi",
     "failure_rate", "failure_rate_lo", "failure_rate_hi",
     "timeout_rate", "timeout_rate_lo", "timeout_rate_hi",
-    "contact_rate", "too_close_rate", "pedestrian_rate", "walked_into_rate",
+    "contact_rate", "too_close_rate", "pedestrian_rate", "walked_into_rate", "from_behind_rate",
     "time_to_goal", "time_to_goal_std", "path_length", "path_length_std", "spl",
     "closest_pedestrian", "min_closest_pedestrian", "personal_space_time", "intimate_space_time",
 )
@@ -172,6 +172,7 @@ def load_episode_logs(path: str | Path) -> dict[str, list[EpisodeLog]]:
             positions=tuple(tuple(p) for p in e.get("positions", [])),
             goal=tuple(e["goal"]) if e.get("goal") is not None else None,
             pedestrian_closing=tuple(e["pedestrian_closing"]) if e.get("pedestrian_closing") is not None else None,
+            pedestrian_bearing=e.get("pedestrian_bearing"),
         ) for e in episodes]
     return out
 

@@ -27,7 +27,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 from tentarl.evaluation.metrics import FAILURE_CAUSES, OUTCOMES, EpisodeLog
 from tentarl.evaluation.policies import PolicySource
 
-__all__ = ["run_episodes", "run_episodes_together", "evaluate_maps", "map_seeds", "closing_speeds"]
+__all__ = ["run_episodes", "run_episodes_together", "evaluate_maps", "map_seeds", "closing_speeds", "pedestrian_bearing"]
 
 
 _UNSET = object()
@@ -62,6 +62,52 @@ def closing_speeds(state: Any, actions: torch.Tensor) -> tuple[torch.Tensor, tor
         >>> robot.tolist(), walker.tolist()   # head-on: the robot at 0.3 m/s, the walker at 0.8
         ([0.30000001192092896], [0.800000011920929])
     """
+    nearest = _nearest_pedestrian(state)
+    if nearest is None:
+        return None
+    pose, towards, velocity = nearest
+    towards = towards / towards.norm(dim=-1, keepdim=True).clamp_min(1e-9)
+    speed = actions.to(pose.dtype).cpu()[state.get("action").reshape(-1).cpu(), 0]
+    heading = torch.stack((pose[:, 2].cos(), pose[:, 2].sin()), dim=-1)
+    robot = speed * (heading * towards).sum(-1)
+    walker = -(velocity * towards).sum(-1)
+    return robot, walker
+
+
+def pedestrian_bearing(state: Any) -> torch.Tensor | None:
+    """Where the robot's nearest pedestrian is, seen from the robot: its yaw in R ``[N]`` (radians).
+
+    0 is straight ahead, ``+-pi / 2`` beside the robot, ``+-pi`` behind it (wrapped to ``[-pi, pi]``,
+    positive to the left), from the same state and the same nearest pedestrian as
+    :func:`closing_speeds`.
+
+    Args:
+        state: the env's tensordict at the start of an action (root ``"robot_pose"``,
+            ``"pedestrians"`` and ``"pedestrians_active"``).
+
+    Returns:
+        ``[N]`` yaws, or ``None`` when the state has no pedestrian entries or no active pedestrian.
+
+    Examples:
+        >>> import torch
+        >>> from tensordict import TensorDict
+        >>> from tentarl.evaluation.runner import pedestrian_bearing
+        >>> state = TensorDict({"robot_pose": torch.tensor([[0.0, 0.0, 1.5707964]]),
+        ...                     "pedestrians": torch.tensor([[[0.0, -1.0, 0.0, 1.0]]]),
+        ...                     "pedestrians_active": torch.tensor([[True]])}, batch_size=[1])
+        >>> round(abs(pedestrian_bearing(state).item()), 4)   # facing +y, the walker at -y: behind
+        3.1416
+    """
+    nearest = _nearest_pedestrian(state)
+    if nearest is None:
+        return None
+    pose, towards, _ = nearest
+    yaw = torch.atan2(towards[:, 1], towards[:, 0]) - pose[:, 2]
+    return torch.remainder(yaw + math.pi, 2 * math.pi) - math.pi
+
+
+def _nearest_pedestrian(state: Any) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor] | None:
+    """``(robot pose [N, 3], robot -> nearest active pedestrian [N, 2], its velocity [N, 2])`` on CPU."""
     keys = state.keys()
     if "pedestrians" not in keys or "pedestrians_active" not in keys:
         return None
@@ -73,13 +119,7 @@ def closing_speeds(state: Any, actions: torch.Tensor) -> tuple[torch.Tensor, tor
     rows = torch.arange(pose.shape[0])
     rel = peds[..., :2] - pose[:, None, :2]  # robot -> each pedestrian
     nearest = rel.norm(dim=-1).masked_fill(~active, math.inf).argmin(-1)
-    towards = rel[rows, nearest]
-    towards = towards / towards.norm(dim=-1, keepdim=True).clamp_min(1e-9)
-    speed = actions.to(peds.dtype).cpu()[state.get("action").reshape(-1).cpu(), 0]
-    heading = torch.stack((pose[:, 2].cos(), pose[:, 2].sin()), dim=-1)
-    robot = speed * (heading * towards).sum(-1)
-    walker = -(peds[rows, nearest, 2:4] * towards).sum(-1)
-    return robot, walker
+    return pose, rel[rows, nearest], peds[rows, nearest, 2:4]
 
 
 class _Episodes:
@@ -96,6 +136,7 @@ class _Episodes:
         self.outcome: list[str | None] = [None] * n
         self.causes: list[tuple[str, ...]] = [()] * n
         self.closing: list[tuple[float, float] | None] = [None] * n
+        self.bearing: list[float | None] = [None] * n
         self.path = [0.0] * n
         self.active = torch.ones(n, dtype=torch.bool)
         self.record_pedestrians = record_pedestrians
@@ -136,8 +177,10 @@ class _Episodes:
                     if "pedestrian" in self.causes[i]:
                         if speeds is _UNSET:  # once per step, for all worlds
                             speeds = closing_speeds(td, self.base.primitives.actions)
+                            bearings = pedestrian_bearing(td)
                         if speeds is not None:
                             self.closing[i] = (float(speeds[0][i]), float(speeds[1][i]))
+                            self.bearing[i] = float(bearings[i])
                 self.active[i] = False
 
     def logs(self, *, spl_reference: str, spl_inflation: float) -> list[EpisodeLog]:
@@ -163,6 +206,7 @@ class _Episodes:
             pedestrian_distance=tuple(self.ped_dist[i]), map=self.map_name, episode=i,
             positions=tuple(self.positions[i]), goal=(float(goal[i, 0]), float(goal[i, 1])),
             pedestrian_tracks=tuple(self.tracks[i]), pedestrian_closing=self.closing[i],
+            pedestrian_bearing=self.bearing[i],
         ) for i in range(n)]
 
 

@@ -428,7 +428,7 @@ def _difficulty_table(rows: Sequence[Mapping[str, Any]]) -> list[str]:
 
 
 _TABLE = (("success_rate", "success"), ("pedestrian_rate", "ped. failure"),
-          ("walked_into_rate", "walked into"), ("static_failure_rate", "static failure"),
+          ("walked_into_rate", "walked into"), ("from_behind_rate", "from behind"), ("static_failure_rate", "static failure"),
           ("timeout_rate", "timeout"), ("spl", "SPL"), ("personal_space_time", "personal space s"),
           ("intimate_space_time", "intimate space s"))
 

@@ -57,6 +57,9 @@ class PolicySpec:
 
     def __post_init__(self) -> None:
         self.vector_keys = tuple(self.vector_keys)
+        if self.vector_keys != self.observation.vector_keys:
+            raise ValueError(f"policy spec: vector_keys {list(self.vector_keys)} differ from those its observation "
+                             f"gives {list(self.observation.vector_keys)}")
         self.input_shapes = {k: [int(s) for s in v] for k, v in self.input_shapes.items()}
         missing = [k for k in self.in_keys if k not in self.input_shapes]
         if missing:
@@ -78,7 +81,8 @@ class PolicySpec:
         obs = env.observation_spec
         batch = len(obs.shape)
         shapes = {}
-        for key in (FRAMES_KEY, *VECTOR_KEYS):
+        vector_keys = config.observation.vector_keys
+        for key in (FRAMES_KEY, *vector_keys):
             if key not in obs.keys():
                 raise ValueError(f"the env has no policy input {key!r}; it has {sorted(map(str, obs.keys()))}")
             shapes[key] = list(obs[key].shape[batch:])
@@ -86,7 +90,7 @@ class PolicySpec:
         if getattr(space, "n", None) is None:
             raise ValueError(f"the action spec must be categorical, got {type(env.action_spec_unbatched).__name__}")
         return cls(recipe=config.recipe_name, robot=config.robot, observation=config.observation, model=config.model,
-                   input_shapes=shapes, num_actions=int(space.n))
+                   vector_keys=vector_keys, input_shapes=shapes, num_actions=int(space.n))
 
     @property
     def in_keys(self) -> list[str]:

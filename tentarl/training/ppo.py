@@ -36,7 +36,7 @@ from tentarl.training.curriculum import make_curriculum, world_family
 from tentarl.training.logging import ProgressBar, RunLogger
 from tentarl.training.run_folder import CONFIG_NAME, SUMMARY_NAME, set_aside_previous_run
 from tentarl.training.stats import episode_stats, episode_worlds
-from tentarl.transforms import FRAMES_KEY, VECTOR_KEYS
+from tentarl.transforms import FRAMES_KEY
 
 __all__ = ["make_training_env", "episode_stats", "PPOTrainer", "train", "use_start_method", "SNAPSHOT_DIR"]
 
@@ -203,7 +203,7 @@ class PPOTrainer:
         self.policy_spec = PolicySpec.from_env(probe, config)
         self.actor, self.critic = build_actor_critic(
             config.model, observation_spec=probe.observation_spec, action_spec=probe.action_spec_unbatched,
-            frames_key=FRAMES_KEY, vector_keys=VECTOR_KEYS, device=self.device)
+            frames_key=FRAMES_KEY, vector_keys=config.observation.vector_keys, device=self.device)
         probe.close()
         ppo = config.ppo
         self.loss = ClipPPOLoss(self.actor, self.critic, clip_epsilon=ppo.clip_epsilon,

@@ -10,15 +10,18 @@ Examples:
 """
 
 from tentarl.transforms.frame_stack import LAYOUTS, SkipFrameStack
-from tentarl.transforms.laser import LaserImage, LaserRings, LaserScan, laser_image, laser_rings, normalize_scan, ring_edges
+from tentarl.transforms.laser import (LaserImage, LaserRings, LaserScan, LaserSectors, beam_sectors, laser_image, laser_rings,
+                                      normalize_scan, ring_edges, sector_ranges)
 from tentarl.transforms.occupancy import OccupancyEncoder, sensor_keys
-from tentarl.transforms.pipeline import FRAMES_KEY, OBSERVATION_KINDS, VECTOR_KEYS, ObservationConfig, build_observation_transforms
+from tentarl.transforms.pipeline import (FRAMES_KEY, OBSERVATION_KINDS, SURROUND_KEY, VECTOR_KEYS, ObservationConfig,
+                                         build_observation_transforms)
 from tentarl.transforms.robot_state import PreviousAction, TargetObservation, goal_in_robot_frame
 
 __all__ = [
     "LAYOUTS",
     "FRAMES_KEY",
     "VECTOR_KEYS",
+    "SURROUND_KEY",
     "OBSERVATION_KINDS",
     "ObservationConfig",
     "build_observation_transforms",
@@ -31,6 +34,9 @@ __all__ = [
     "LaserScan",
     "LaserImage",
     "LaserRings",
+    "LaserSectors",
+    "beam_sectors",
+    "sector_ranges",
     "normalize_scan",
     "laser_image",
     "laser_rings",

@@ -1,4 +1,5 @@
-"""The laser baselines' observations: down-sampled scan, Guldenring laser image, NavRep rings.
+"""The laser baselines' observations: down-sampled scan, Guldenring laser image, NavRep rings;
+and the nearest return per sector around the robot (``observation.surround_sectors``).
 
 Functional core (plain tensors, batched over any leading dims) plus one TorchRL transform per
 representation. Input everywhere: the raw ranges ``[..., B]`` of a 2D LiDAR in metres, with
@@ -26,6 +27,9 @@ __all__ = [
     "LaserScan",
     "LaserImage",
     "LaserRings",
+    "beam_sectors",
+    "sector_ranges",
+    "LaserSectors",
 ]
 
 DEFAULT_RANGES_KEY = ("sensors", "lidar_ranges")
@@ -418,3 +422,109 @@ class LaserRings(_RangesTransform):
 
     def _out_shape(self, num_beams: int) -> tuple[int, ...]:
         return (1, self.angle_levels, self.range_levels)
+
+
+def beam_sectors(angles: torch.Tensor, sectors: int) -> torch.Tensor:
+    """The sector ``[B]`` of every beam: ``sectors`` equal slices of the full circle around R.
+
+    Sector ``k`` holds the yaws in ``[-pi + 2 pi k / S, -pi + 2 pi (k + 1) / S)``: sector 0 starts
+    straight behind the robot and they go counter-clockwise (right side, front, left side), so
+    with an even ``S`` the middle two sectors meet straight ahead. A beam on a boundary (to a
+    micro-radian) belongs to the sector it starts.
+
+    Raises:
+        ValueError: for ``sectors < 1`` or a sector that no beam falls into (a LiDAR whose field
+            of view does not go round, or more sectors than beams).
+
+    Examples:
+        >>> import math, torch
+        >>> from tentarl.transforms import beam_sectors
+        >>> beam_sectors(torch.tensor([0.0, math.pi / 2, math.pi, -math.pi / 2]), 4).tolist()
+        [2, 3, 0, 1]
+    """
+    if isinstance(sectors, bool) or not isinstance(sectors, int) or sectors < 1:
+        raise ValueError(f"sectors must be an int >= 1, got {sectors!r}")
+    # shifted by a micro-radian so that a beam on a boundary (float32 angles) starts its sector
+    yaw = torch.remainder(torch.as_tensor(angles, dtype=torch.float64).reshape(-1) + math.pi + 1e-6, 2 * math.pi)
+    index = (yaw * sectors / (2 * math.pi)).floor().long().clamp(0, sectors - 1)
+    empty = sorted(set(range(sectors)) - set(index.tolist()))
+    if empty:
+        raise ValueError(f"sectors={sectors}: no LiDAR beam falls into sector(s) {empty} "
+                         f"({index.numel()} beams); use fewer sectors or a LiDAR that sees all round")
+    return index
+
+
+def sector_ranges(ranges: torch.Tensor, sector: torch.Tensor, *, sectors: int, range_min: float,
+                  range_max: float) -> torch.Tensor:
+    """The nearest return per sector, ``[..., B] -> [..., S]``, divided by ``range_max``.
+
+    One ``scatter_reduce`` (minimum) over the beams. Beams are cleaned as for :func:`normalize_scan`:
+    no return (``+inf`` or beyond ``range_max``) counts as ``range_max`` (so an empty sector is
+    1), a dropped beam (``nan``) or a reading below ``range_min`` as ``range_min``.
+
+    Args:
+        ranges: ``[..., B]`` ranges in metres.
+        sector: ``[B]`` each beam's sector (:func:`beam_sectors`).
+        sectors: ``S``.
+        range_min, range_max: the LiDAR's limits.
+
+    Examples:
+        >>> import torch
+        >>> from tentarl.transforms import sector_ranges
+        >>> r = torch.tensor([[1.75, float("inf"), 0.35, 3.0]])
+        >>> sector_ranges(r, torch.tensor([0, 0, 1, 1]), sectors=2, range_min=0.12, range_max=3.5).tolist()
+        [[0.5, 0.10000000149011612]]
+    """
+    _check_ranges(range_min, range_max)
+    if sector.shape != ranges.shape[-1:]:
+        raise ValueError(f"sector_ranges: {tuple(sector.shape)} sectors for {ranges.shape[-1]} beams")
+    short = torch.isnan(ranges) | (ranges < range_min)
+    dist = torch.where(short, torch.full_like(ranges, range_min), ranges.clamp(max=range_max))
+    out = torch.full((*ranges.shape[:-1], sectors), range_max, dtype=ranges.dtype, device=ranges.device)
+    out = out.scatter_reduce(-1, sector.to(ranges.device).expand_as(dist), dist, reduce="amin")
+    return (out / range_max).to(torch.float32)
+
+
+class LaserSectors(_RangesTransform):
+    """The nearest LiDAR return in each of ``sectors`` slices around the robot: ``[*batch, B] -> [*batch, S]``.
+
+    The motion primitives of a forward-driving robot look ahead and to the sides; what comes from
+    behind (a walker overtaking) is in no occupancy value. This input covers the full circle (see
+    :func:`beam_sectors` for the order and :func:`sector_ranges` for the values, in
+    ``[range_min / range_max, 1]``, 1 meaning nothing within range). It is the
+    ``observation.surround_sectors`` option, an addition to the paper's observation.
+
+    Args:
+        angles: ``[B]`` beam angles in R (the env's ``env.lidar.angles``).
+        sectors: ``S``.
+        range_min, range_max: the LiDAR's limits in metres.
+        in_key, out_key: keys.
+
+    Examples:
+        >>> import math, torch
+        >>> from tensordict import TensorDict
+        >>> from tentarl.transforms import LaserSectors
+        >>> angles = torch.linspace(-math.pi, math.pi, 361)[:-1]
+        >>> ranges = torch.full((2, 360), float("inf"))
+        >>> ranges[:, 0] = 0.7   # one return straight behind
+        >>> t = LaserSectors(angles, sectors=8, range_min=0.12, range_max=3.5)
+        >>> [round(v, 2) for v in t(TensorDict({("sensors", "lidar_ranges"): ranges}, [2]))["surround"][0].tolist()]
+        [0.2, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+    """
+
+    def __init__(self, angles: torch.Tensor, *, sectors: int, range_min: float, range_max: float,
+                 in_key=DEFAULT_RANGES_KEY, out_key="surround") -> None:
+        _check_ranges(range_min, range_max)
+        sector = beam_sectors(angles, sectors)
+        super().__init__(in_key, out_key)
+        self.sectors, self.range_min, self.range_max = sectors, float(range_min), float(range_max)
+        self.register_buffer("sector", sector)
+
+    def _apply_transform(self, ranges: torch.Tensor) -> torch.Tensor:
+        if ranges.shape[-1] != self.sector.shape[0]:
+            raise ValueError(f"LaserSectors: built for {self.sector.shape[0]} beams, got {ranges.shape[-1]}")
+        return sector_ranges(ranges, self.sector, sectors=self.sectors, range_min=self.range_min,
+                             range_max=self.range_max)
+
+    def _out_shape(self, num_beams: int) -> tuple[int, ...]:
+        return (self.sectors,)

@@ -9,17 +9,20 @@ from torchrl.envs.transforms import Compose, ExcludeTransform, Transform
 
 from tentarl.primitives import ROBOT_PRESETS
 from tentarl.transforms.frame_stack import LAYOUTS, SkipFrameStack
-from tentarl.transforms.laser import LaserImage, LaserRings, LaserScan
+from tentarl.transforms.laser import LaserImage, LaserRings, LaserScan, LaserSectors
 from tentarl.transforms.occupancy import OccupancyEncoder
 from tentarl.transforms.robot_state import PreviousAction, TargetObservation
 
-__all__ = ["ObservationConfig", "OBSERVATION_KINDS", "build_observation_transforms", "FRAMES_KEY", "VECTOR_KEYS"]
+__all__ = ["ObservationConfig", "OBSERVATION_KINDS", "build_observation_transforms", "FRAMES_KEY", "VECTOR_KEYS",
+           "SURROUND_KEY"]
 
 OBSERVATION_KINDS = ("tentabot", "laser", "laser_image", "laser_rings")
 #: the key of the stacked observation every network reads
 FRAMES_KEY = "observation"
-#: the current-value vectors every network reads after the frames
+#: the current-value vectors every network reads after the frames (the paper's observation)
 VECTOR_KEYS = ("target", "previous_action")
+#: the stacked nearest-return-per-sector vector, read after them when ``surround_sectors > 0``
+SURROUND_KEY = "surround"
 
 
 @dataclass(kw_only=True)
@@ -43,6 +46,10 @@ class ObservationConfig:
         subgoal: global guidance: the target input is a subgoal this many metres (2-3) along the
             geodesic path to the goal (:class:`~tentarl.transforms.subgoal.GeodesicSubgoal`);
             ``None``: the goal itself (the paper).
+        surround_sectors: if > 0, the policy also reads ``"surround"``: the nearest LiDAR return
+            in each of this many slices of the full circle (:class:`~tentarl.transforms.laser.LaserSectors`),
+            stacked like the frames (``n_stack`` x ``surround_sectors`` values); it covers what
+            comes from behind, outside every motion primitive. ``0``: not read (the paper).
 
     Examples:
         >>> from tentarl.transforms import ObservationConfig
@@ -69,6 +76,7 @@ class ObservationConfig:
     rings_convention: str = "paper"
     drop_raw: bool = True
     subgoal: float | None = None
+    surround_sectors: int = 0
 
     def __post_init__(self) -> None:
         if self.kind not in OBSERVATION_KINDS:
@@ -88,6 +96,20 @@ class ObservationConfig:
         self.sensors = tuple(self.sensors)
         if self.subgoal is not None and not self.subgoal > 0:
             raise ValueError(f"observation.subgoal: must be a positive distance (m) or null, got {self.subgoal!r}")
+        if isinstance(self.surround_sectors, bool) or not isinstance(self.surround_sectors, int) \
+                or self.surround_sectors < 0:
+            raise ValueError(f"observation.surround_sectors: must be an int >= 0 (0: none), got {self.surround_sectors!r}")
+
+    @property
+    def vector_keys(self) -> tuple[str, ...]:
+        """The vector inputs the networks read after the frames, in order.
+
+        Examples:
+            >>> from tentarl.transforms import ObservationConfig
+            >>> ObservationConfig().vector_keys, ObservationConfig(surround_sectors=8).vector_keys
+            (('target', 'previous_action'), ('target', 'previous_action', 'surround'))
+        """
+        return VECTOR_KEYS + ((SURROUND_KEY,) if self.surround_sectors else ())
 
     @property
     def uses_depth(self) -> bool:
@@ -125,7 +147,9 @@ def build_observation_transforms(config: ObservationConfig, env, *, robot: str |
     """The transforms that turn ``env``'s raw output into the variant's policy inputs.
 
     The result writes ``"observation"`` (the stacked frames in the configured layout),
-    ``"target"`` ``[*batch, 2]`` and ``"previous_action"`` ``[*batch, 2]``.
+    ``"target"`` ``[*batch, 2]`` and ``"previous_action"`` ``[*batch, 2]``; with
+    ``surround_sectors`` also ``"surround"`` ``[*batch, n_stack * surround_sectors]``
+    (``config.vector_keys`` lists the vectors).
 
     Args:
         config: the observation variant.
@@ -170,6 +194,14 @@ def build_observation_transforms(config: ObservationConfig, env, *, robot: str |
         source = "laser_rings"
     transforms.append(SkipFrameStack(config.n_stack, config.n_skip, layout=config.layout, in_key=source,
                                      out_key=FRAMES_KEY))
+    dropped = [source]
+    if config.surround_sectors:
+        angles, rmin, rmax = _lidar_info(env)
+        transforms.append(LaserSectors(angles, sectors=config.surround_sectors, range_min=rmin, range_max=rmax,
+                                       out_key="surround_now"))
+        transforms.append(SkipFrameStack(config.n_stack, config.n_skip, layout="flat", in_key="surround_now",
+                                         out_key=SURROUND_KEY))
+        dropped.append("surround_now")
     if config.subgoal is not None:  # the target is a subgoal along the geodesic path to the goal
         from tentarl.transforms.subgoal import GeodesicSubgoal
 
@@ -182,5 +214,5 @@ def build_observation_transforms(config: ObservationConfig, env, *, robot: str |
     prims = env.primitives
     transforms.append(PreviousAction(prims.actions, rest_index=prims.rest_action_index))
     if config.drop_raw:
-        transforms.append(ExcludeTransform(*_raw_sensor_keys(env), source))
+        transforms.append(ExcludeTransform(*_raw_sensor_keys(env), *dropped))
     return Compose(*transforms)
