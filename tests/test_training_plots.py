@@ -29,9 +29,12 @@ def test_per_family_columns_add_a_row_with_a_line_per_family(tmp_path):
                                            + [r + f",0.{k},0.9,0.0,0.{k}" for k, r in enumerate(rows)]) + "\n")
     fig = training_figure([run, RUNS / "tentabot_fc-seed0"], labels=["levels", "shared"])
     assert len(fig.axes) == 6
-    success, levels = ([line for line in ax.lines if not line.get_label().startswith("_")]  # not the stage marks
-                       for ax in fig.axes[4:])
-    assert sorted(line.get_label() for line in success) == ["levels crowd", "levels rooms"]
+    success, levels = ([line for line in ax.lines if line.get_gid() or line.get_label().endswith("(one level)")]
+                       for ax in fig.axes[4:])  # not the stage marks or the legend's line-style entries
+    assert sorted(line.get_gid() for line in success) == ["levels crowd", "levels rooms"]
+    # the legend names each family once (colour) and each run with family columns once (line style)
+    legend = [t.get_text() for t in fig.axes[4].get_legend().get_texts()]
+    assert legend == ["crowd", "rooms", "levels (line style)"]
     per_family = [line for line in levels if not line.get_label().endswith("(one level)")]
     assert [list(line.get_ydata()) for line in per_family] == [[0.0] * 5, [0.0, 0.1, 0.2, 0.3, 0.4]]
     # the run with one shared level shows it, read from its map column (worlds@0.30)

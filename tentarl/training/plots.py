@@ -128,6 +128,7 @@ def training_figure(run_dirs: Sequence[str], *, labels: Sequence[str] | None = N
     fig, axes = plt.subplots(3 if per_family else 2, 2, figsize=(11, 10.5 if per_family else 7))
     styles = ("-", "--", ":", "-.")
     family_colors: dict[str, str] = {}
+    family_labels: dict[str, set[str]] = {}
     for k, (c, lab) in enumerate(zip(logs, labels)):
         xs = [t / divisor for t in c[column]]  # minutes or millions of frames
         (line,) = axes[0, 0].plot(xs, c["success_rate_window"], label=lab)
@@ -138,10 +139,16 @@ def training_figure(run_dirs: Sequence[str], *, labels: Sequence[str] | None = N
         axes[1, 0].plot(xs, _smooth(c["timeout_rate"], smooth), "--", color=col, label=f"{lab} timeout")
         axes[1, 1].plot(xs, _smooth(c["fps"], smooth), color=col, label=lab)
         for ax, prefix in ((axes[2, 0], "success_window_"), (axes[2, 1], "level_")) if per_family else ():
-            for fam, values in _family_columns(c, prefix).items():
+            families = _family_columns(c, prefix)
+            for fam, values in families.items():
                 color = family_colors.setdefault(fam, f"C{len(family_colors) % 10}")
-                ax.plot(xs, values, styles[k % len(styles)], color=color, lw=1.0,
-                        label=fam if len(logs) == 1 else f"{lab} {fam}")
+                # one legend entry per family (its colour) and, below, one per run (its line style):
+                # runs x families entries would cover the panel
+                label = fam if fam not in family_labels.setdefault(prefix, set()) else "_nolegend_"
+                family_labels[prefix].add(fam)
+                ax.plot(xs, values, styles[k % len(styles)], color=color, lw=1.0, label=label, gid=f"{lab} {fam}")
+            if families and len(logs) > 1:
+                ax.plot([], [], styles[k % len(styles)], color="grey", lw=1.0, label=f"{lab} (line style)")
         maps = c.get("map", [])  # a curriculum step: the map, or the world draw's difficulty (worlds@0.30)
         # one shared level: its log column, or (logs written before it) the level of each draw's label
         shared = c.get("level") or [draw_label_level(m) for m in maps]
