@@ -62,16 +62,8 @@ def closing_speeds(state: Any, actions: torch.Tensor) -> tuple[torch.Tensor, tor
         >>> robot.tolist(), walker.tolist()   # head-on: the robot at 0.3 m/s, the walker at 0.8
         ([0.30000001192092896], [0.800000011920929])
     """
-    nearest = _nearest_pedestrian(state)
-    if nearest is None:
-        return None
-    pose, towards, velocity = nearest
-    towards = towards / towards.norm(dim=-1, keepdim=True).clamp_min(1e-9)
-    speed = actions.to(pose.dtype).cpu()[state.get("action").reshape(-1).cpu(), 0]
-    heading = torch.stack((pose[:, 2].cos(), pose[:, 2].sin()), dim=-1)
-    robot = speed * (heading * towards).sum(-1)
-    walker = -(velocity * towards).sum(-1)
-    return robot, walker
+    approach = _approach(state, actions)
+    return None if approach is None else approach[:2]
 
 
 def pedestrian_bearing(state: Any) -> torch.Tensor | None:
@@ -98,16 +90,14 @@ def pedestrian_bearing(state: Any) -> torch.Tensor | None:
         >>> round(abs(pedestrian_bearing(state).item()), 4)   # facing +y, the walker at -y: behind
         3.1416
     """
-    nearest = _nearest_pedestrian(state)
-    if nearest is None:
-        return None
-    pose, towards, _ = nearest
-    yaw = torch.atan2(towards[:, 1], towards[:, 0]) - pose[:, 2]
-    return torch.remainder(yaw + math.pi, 2 * math.pi) - math.pi
+    approach = _approach(state, None)
+    return None if approach is None else approach[2]
 
 
-def _nearest_pedestrian(state: Any) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor] | None:
-    """``(robot pose [N, 3], robot -> nearest active pedestrian [N, 2], its velocity [N, 2])`` on CPU."""
+def _approach(state: Any, actions: torch.Tensor | None) -> tuple[Any, Any, torch.Tensor] | None:
+    """``(robot closing speed, walker closing speed, walker bearing)``, each ``[N]``, of the
+    robot's nearest active pedestrian, found once for both (the speeds ``None`` without
+    ``actions``); ``None`` without active pedestrians."""
     keys = state.keys()
     if "pedestrians" not in keys or "pedestrians_active" not in keys:
         return None
@@ -119,7 +109,17 @@ def _nearest_pedestrian(state: Any) -> tuple[torch.Tensor, torch.Tensor, torch.T
     rows = torch.arange(pose.shape[0])
     rel = peds[..., :2] - pose[:, None, :2]  # robot -> each pedestrian
     nearest = rel.norm(dim=-1).masked_fill(~active, math.inf).argmin(-1)
-    return pose, rel[rows, nearest], peds[rows, nearest, 2:4]
+    towards = rel[rows, nearest]
+    yaw = torch.atan2(towards[:, 1], towards[:, 0]) - pose[:, 2]
+    bearing = torch.remainder(yaw + math.pi, 2 * math.pi) - math.pi
+    if actions is None:
+        return None, None, bearing
+    towards = towards / towards.norm(dim=-1, keepdim=True).clamp_min(1e-9)
+    speed = actions.to(pose.dtype).cpu()[state.get("action").reshape(-1).cpu(), 0]
+    heading = torch.stack((pose[:, 2].cos(), pose[:, 2].sin()), dim=-1)
+    robot = speed * (heading * towards).sum(-1)
+    walker = -(peds[rows, nearest, 2:4] * towards).sum(-1)
+    return robot, walker, bearing
 
 
 class _Episodes:
@@ -161,7 +161,7 @@ class _Episodes:
         length = nxt.get(("metrics", "path_length")).reshape(n).cpu()
         if self.record_pedestrians:
             self._record(nxt, torch.nonzero(self.active).view(-1).tolist())
-        speeds: Any = _UNSET
+        approach: Any = _UNSET
         for i in torch.nonzero(self.active).view(-1).tolist():
             self.steps[i] = t + 1
             self.positions[i].append((float(p[i, 0]), float(p[i, 1])))
@@ -175,12 +175,12 @@ class _Episodes:
                 if self.outcome[i] == "failure":
                     self.causes[i] = tuple(k for k in FAILURE_CAUSES if bool(ended[k][i]))
                     if "pedestrian" in self.causes[i]:
-                        if speeds is _UNSET:  # once per step, for all worlds
-                            speeds = closing_speeds(td, self.base.primitives.actions)
-                            bearings = pedestrian_bearing(td)
-                        if speeds is not None:
-                            self.closing[i] = (float(speeds[0][i]), float(speeds[1][i]))
-                            self.bearing[i] = float(bearings[i])
+                        if approach is _UNSET:  # once per step, for all worlds
+                            approach = _approach(td, self.base.primitives.actions)
+                        if approach is not None:
+                            robot, walker, bearing = approach
+                            self.closing[i] = (float(robot[i]), float(walker[i]))
+                            self.bearing[i] = float(bearing[i])
                 self.active[i] = False
 
     def logs(self, *, spl_reference: str, spl_inflation: float) -> list[EpisodeLog]:
