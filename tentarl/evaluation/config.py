@@ -27,7 +27,9 @@ class EvalConfig:
     """One evaluation run (``eval_schema``).
 
     Args:
-        policy: a checkpoint (run folder or file), ``pretrained:NAME``, or a planner name.
+        policy: a checkpoint (run folder or file), ``pretrained:NAME``, a planner name, or
+            ``oracle`` (an upper bound on success from the walkers' known future,
+            :mod:`tentarl.evaluation.oracle`; non-reacting walkers only).
         maps: map names, YAML paths or generated world names (``corridor/17@0.8``).
         suite: a test suite that replaces ``maps`` (:mod:`tentarl.evaluation.suites`): on the
             command line the config group ``suite=paper|paper_random|procedural|testing``
@@ -133,6 +135,10 @@ class EvalConfig:
             raise ValueError(f"label must be a non-empty string or null, got {self.label!r}")
         from tentarl.planners import PLANNERS
 
+        if self.policy == "oracle":
+            from tentarl.evaluation.oracle import check_oracle_env_config
+
+            check_oracle_env_config(self.env)
         if self.subgoal is not None:
             if self.policy not in PLANNERS:
                 raise ValueError(f"subgoal={self.subgoal!r} is for planners ({sorted(PLANNERS)}), and policy="

@@ -1,4 +1,4 @@
-"""What ``policy=`` names: a classical planner, a training checkpoint, or a shipped policy.
+"""What ``policy=`` names: a classical planner, a training checkpoint, a shipped policy, or the oracle.
 
 :func:`resolve_policy` turns the string of ``tentarl-eval policy=...`` into a
 :class:`PolicySource`, which builds the env a policy needs with :func:`tentarl.make_env` (the
@@ -7,6 +7,8 @@ raw :class:`tentarl.envs.NavigationEnv` for a planner; ``recipe=`` the checkpoin
 
 * ``tentabot_heuristic``, ``dwa``, ``teb``: :mod:`tentarl.planners`;
 * ``pretrained:NAME``: ``tentarl/pretrained/NAME/checkpoint.pt`` in the installed package;
+* ``oracle``: no policy but the upper bound of :mod:`tentarl.evaluation.oracle` (whether any
+  robot could have won each episode, knowing the walkers' future);
 * anything else: a run folder of ``tentarl-train`` (holding ``checkpoint.pt``) or a checkpoint
   file, loaded with ``weights_only=True``: its ``"policy"`` weights and ``"policy_spec"`` are
   needed. The learned policy acts greedily (the most likely action).
@@ -18,7 +20,7 @@ Examples:
     >>> resolve_policy("/no/such/run")
     Traceback (most recent call last):
     ...
-    tentarl.training.checkpoint.CheckpointError: checkpoint '/no/such/run' does not exist (give a tentarl-train run folder, a checkpoint file, pretrained:NAME or one of ['dwa', 'teb', 'tentabot_heuristic'])
+    tentarl.training.checkpoint.CheckpointError: checkpoint '/no/such/run' does not exist (give a tentarl-train run folder, a checkpoint file, pretrained:NAME, 'oracle' or one of ['dwa', 'teb', 'tentabot_heuristic'])
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from tentarl.evaluation.oracle import ORACLE
 from tentarl.export import PRETRAINED_PREFIX, resolve_checkpoint
 from tentarl.training.checkpoint import CHECKPOINT_NAME, CheckpointError, load_checkpoint
 from tentarl.training.pretrained import list_pretrained
@@ -63,7 +66,7 @@ def load_eval_checkpoint(path: str | os.PathLike) -> tuple[dict[str, Any], str]:
         missing = os.path.join(path, CHECKPOINT_NAME) if os.path.isdir(path) else os.fspath(path)
         raise CheckpointError(
             f"checkpoint {missing!r} does not exist (give a tentarl-train run folder, a checkpoint file, "
-            f"pretrained:NAME or one of {sorted(PLANNERS)})"
+            f"pretrained:NAME, {ORACLE!r} or one of {sorted(PLANNERS)})"
         ) from None
     state = load_checkpoint(file)
     missing = [k for k in ("policy", "policy_spec") if k not in state]
@@ -78,7 +81,8 @@ class PolicySource:
 
     Attributes:
         name: a short name for tables and file names (planner name, recipe or ``pretrained:NAME``).
-        kind: ``"planner"`` or ``"checkpoint"``.
+        kind: ``"planner"``, ``"checkpoint"`` or ``"oracle"`` (the upper bound of
+            :mod:`tentarl.evaluation.oracle`, ``policy=oracle``).
         planner: the planner name (planners only).
         planner_config: the planner's config dataclass (planners only).
         checkpoint: the checkpoint file (learned policies only).
@@ -107,6 +111,13 @@ class PolicySource:
         """The env of ``num_envs`` worlds on ``maps`` for this policy (``options``: EnvConfig fields)."""
         from tentarl.envs import make_env
 
+        if self.kind == "oracle":  # the walkers' future, no sensor of its own: the LiDAR only
+            from tentarl.evaluation.oracle import check_oracle_env_config
+
+            check_oracle_env_config(self.env_config)
+            options.setdefault("use_depth_camera", False)
+            return make_env(map=maps, robot=self.robot, num_envs=num_envs, seed=seed, config=self.env_config,
+                            **options)
         if self.kind == "planner":
             from tentarl.planners import planner_uses_depth
 
@@ -128,7 +139,14 @@ class PolicySource:
         return env
 
     def make_policy(self, env: Any):
-        """The policy module for ``env`` (built by :meth:`make_env`)."""
+        """The policy module for ``env`` (built by :meth:`make_env`).
+
+        Raises:
+            ValueError: for the oracle, which is no policy (:func:`tentarl.evaluation.oracle.oracle_episodes`
+                runs its episodes).
+        """
+        if self.kind == "oracle":
+            raise ValueError("the oracle is no policy: its episodes come from tentarl.evaluation.oracle.oracle_episodes")
         if self.kind == "planner":
             from tentarl.planners import make_planner
 
@@ -149,7 +167,7 @@ class PolicySource:
 
 
 def resolve_policy(spec: str, *, planner_overrides: Any = None) -> PolicySource:
-    """Resolves a ``policy=`` string (planner name, ``pretrained:NAME``, run folder or file).
+    """Resolves a ``policy=`` string (planner name, ``pretrained:NAME``, run folder or file, or ``oracle``).
 
     Args:
         spec: the value of ``policy=``.
@@ -174,6 +192,8 @@ def resolve_policy(spec: str, *, planner_overrides: Any = None) -> PolicySource:
 
     if not isinstance(spec, str) or not spec:
         raise ValueError(f"policy must be a non-empty string, got {spec!r}")
+    if spec == ORACLE:
+        return PolicySource(name=ORACLE, kind="oracle")
     if spec in PLANNERS:
         cfg = planner_overrides
         if cfg is None or isinstance(cfg, Mapping):

@@ -27,10 +27,49 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 from tentarl.evaluation.metrics import FAILURE_CAUSES, OUTCOMES, EpisodeLog
 from tentarl.evaluation.policies import PolicySource
 
-__all__ = ["run_episodes", "run_episodes_together", "evaluate_maps", "map_seeds", "closing_speeds", "pedestrian_bearing"]
+__all__ = [
+    "run_episodes", "run_episodes_together", "evaluate_maps", "map_seeds", "closing_speeds", "pedestrian_bearing",
+    "reference_lengths",
+]
 
 
 _UNSET = object()
+
+
+def reference_lengths(maps: Sequence[Any], starts: torch.Tensor, goals: torch.Tensor, *,
+                      spl_reference: str = "geodesic", spl_inflation: float = 0.2) -> list[float]:
+    """The reference start-goal length of each world's episode, for SPL (m, goal tolerance not subtracted).
+
+    Args:
+        maps: the map of each world (``env.maps``).
+        starts, goals: ``[N, 2]`` start and goal positions.
+        spl_reference: ``"geodesic"`` (around the map's ground obstacles, inflated by
+            ``spl_inflation``; one raster per distinct map) or ``"straight"``.
+        spl_inflation: obstacle inflation of the geodesic (m).
+
+    Examples:
+        >>> import torch
+        >>> from tentarl.evaluation.runner import reference_lengths
+        >>> from tentarl.sim.maps import load_map
+        >>> reference_lengths([load_map("t0s")], torch.tensor([[0.0, 0.0]]), torch.tensor([[3.0, 4.0]]),
+        ...                   spl_reference="straight")
+        [5.0]
+    """
+    n = len(maps)
+    starts, goals = torch.as_tensor(starts, dtype=torch.float64), torch.as_tensor(goals, dtype=torch.float64)
+    if spl_reference == "straight":
+        return [float((goals[i] - starts[i]).norm()) for i in range(n)]
+    if spl_reference != "geodesic":
+        raise ValueError(f"spl_reference must be 'geodesic' or 'straight', got {spl_reference!r}")
+    from tentarl.evaluation.geodesic import shortest_path_lengths
+
+    reference = [0.0] * n
+    for spec in {id(m): m for m in maps}.values():  # one raster per distinct map
+        worlds = [i for i in range(n) if maps[i] is spec]
+        lengths = shortest_path_lengths(spec, starts[worlds].numpy(), goals[worlds].numpy(), inflation=spl_inflation)
+        for i, length in zip(worlds, lengths.tolist()):
+            reference[i] = length
+    return reference
 
 
 def _base(env: Any) -> Any:
@@ -186,19 +225,8 @@ class _Episodes:
     def logs(self, *, spl_reference: str, spl_inflation: float) -> list[EpisodeLog]:
         n, base = self.n, self.base
         pose, goal = self.pose, self.goal
-        if spl_reference == "geodesic":
-            from tentarl.evaluation.geodesic import shortest_path_lengths
-
-            specs = base.maps
-            reference = [0.0] * n
-            for spec in {id(m): m for m in specs}.values():  # one raster per distinct map
-                worlds = [i for i in range(n) if specs[i] is spec]
-                lengths = shortest_path_lengths(spec, pose[worlds, :2].numpy(), goal[worlds].numpy(),
-                                                inflation=spl_inflation)
-                for i, length in zip(worlds, lengths.tolist()):
-                    reference[i] = length
-        else:
-            reference = [float((goal[i] - pose[i, :2]).norm()) for i in range(n)]
+        reference = reference_lengths(base.maps, pose[:, :2], goal, spl_reference=spl_reference,
+                                      spl_inflation=spl_inflation)
         dt, tolerance = float(base.config.action_duration), float(base.config.goal_tolerance)
         return [EpisodeLog(
             outcome=self.outcome[i] or "timeout", causes=self.causes[i], steps=self.steps[i], dt=dt,
@@ -441,8 +469,12 @@ def evaluate_maps(
         try:
             for k, name in enumerate(chunk):
                 envs.append(source.make_env(name, num_envs=episodes, seed=int(seeds[first + k]), **opts))
-            policy = source.make_policy(envs[0])
-            logs = run_episodes_together(envs, policy, map_names=labels)
+            if source.kind == "oracle":  # the upper bound: no policy, the walkers' known future
+                from tentarl.evaluation.oracle import oracle_episodes
+
+                logs = [oracle_episodes(env, map_name=label) for env, label in zip(envs, labels)]
+            else:
+                logs = run_episodes_together(envs, source.make_policy(envs[0]), map_names=labels)
         finally:
             for env in envs:
                 env.close()
