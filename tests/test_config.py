@@ -62,7 +62,7 @@ def test_no_yaml_copy_of_the_defaults():
     (["env.max_steps=0"], r"env.max_steps must be a positive int"),
     (["ppo=turbo"], r"ppo/turbo"),
     (["recipe=nope"], r"recipe/nope"),
-    (["protocol=nope"], r"protocol/nope.*worlds worlds_patrol worlds_patrol_levels worlds_patrol_surround worlds_patrol_uniform worlds_social"),
+    (["protocol=nope"], r"protocol/nope.*worlds worlds_patrol worlds_patrol_levels worlds_patrol_surround worlds_patrol_surround_space worlds_patrol_uniform worlds_social"),
 ])
 def test_type_key_and_range_errors_name_the_value(overrides, match):
     with pytest.raises(ConfigError, match=match):
@@ -154,6 +154,17 @@ def test_protocol_worlds_patrol_surround_adds_the_sectors_to_the_observation():
     # a recipe other than tentabot_fc keeps its own observation and gains the sectors
     laser = load_config(["recipe=laser_1dcnn_fc", "protocol=worlds_patrol_surround"])
     assert laser.observation.kind == "laser" and laser.observation.surround_sectors == 16
+
+
+def test_protocol_worlds_patrol_surround_space_adds_the_personal_space_term():
+    space = load_config(["recipe=tentabot_fc", "protocol=worlds_patrol_surround_space"])
+    assert space == load_config(["recipe=tentabot_fc", "protocol=worlds_patrol_surround",
+                                 "protocol_name=worlds_patrol_surround_space", "env.personal_space_weight=0.1",
+                                 "env.personal_space_distance=1.2"])
+    # the same term as worlds_social's
+    social = load_config(["recipe=tentabot_fc", "protocol=worlds_social"]).env
+    assert (space.env.personal_space_weight, space.env.personal_space_distance) == (
+        social.personal_space_weight, social.personal_space_distance)
 
 
 # ------------------------------------------------------------------------------ run folders

@@ -4,6 +4,8 @@
   intervals, time to goal, path length, SPL, pedestrian distances);
 * :mod:`tentarl.evaluation.policies`: ``policy=`` strings -> planners or checkpoints;
 * :mod:`tentarl.evaluation.runner`: the episodes of one map as the parallel worlds of one env;
+* :mod:`tentarl.evaluation.oracle`: an upper bound on success from the walkers' known future
+  (``policy=oracle``);
 * :mod:`tentarl.evaluation.report`: text/Markdown tables, CSV/JSON, bar chart, episode plots;
 * :mod:`tentarl.evaluation.cli`: the ``tentarl-eval`` console script (:func:`~tentarl.evaluation.cli.evaluate`).
 
