@@ -135,9 +135,9 @@ class EvalConfig:
             raise ValueError(f"label must be a non-empty string or null, got {self.label!r}")
         from tentarl.planners import PLANNERS
 
-        if self.policy == "oracle":
-            from tentarl.evaluation.oracle import check_oracle_env_config
+        from tentarl.evaluation.oracle import ORACLE, check_oracle_env_config
 
+        if self.policy == ORACLE:
             check_oracle_env_config(self.env)
         if self.subgoal is not None:
             if self.policy not in PLANNERS:
