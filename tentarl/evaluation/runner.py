@@ -58,7 +58,7 @@ def reference_lengths(maps: Sequence[Any], starts: torch.Tensor, goals: torch.Te
     n = len(maps)
     starts, goals = torch.as_tensor(starts, dtype=torch.float64), torch.as_tensor(goals, dtype=torch.float64)
     if spl_reference == "straight":
-        return [float((goals[i] - starts[i]).norm()) for i in range(n)]
+        return (goals - starts).norm(dim=-1).tolist()
     if spl_reference != "geodesic":
         raise ValueError(f"spl_reference must be 'geodesic' or 'straight', got {spl_reference!r}")
     from tentarl.evaluation.geodesic import shortest_path_lengths
