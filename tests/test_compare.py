@@ -48,10 +48,27 @@ def test_the_dynamic_families_have_their_own_mean_row(tmp_path):
     part = compare_policies({"a": run("a2", 0.8, 0.2), "teb": run("teb", 0.4, 0.0)}, families=["corridor"])
     assert part["families"] == ["corridor"] and part["cells"]["teb"]["corridor"]["iqm"] == pytest.approx(0.4)
     assert "dynamic" not in markdown(part)  # only dynamic families: the last row says it already
-    with pytest.raises(ValueError, match=r"'c' has no results for the families \['rooms'\]"):
+    with pytest.raises(ValueError, match=r"'c': aggregate: .*c has no results for the families \['rooms'\]"):
         compare_policies({"a": run("a3", 0.8, 0.2), "c": [_suite(tmp_path / "c", [0.5] * 3)]}, families=["rooms"])
     static = compare_policies({"a": [_suite(tmp_path / "static", [1.0, 0.5], family="rooms")]})
     assert static["dynamic_families"] == [] and "dynamic" not in markdown(static)
+
+
+def test_a_policy_may_join_seeds_evaluated_on_part_of_the_suite(tmp_path):
+    """Seed 1 measured on the corridors only stands beside seed 0 measured on all, with --families."""
+    full = tmp_path / "seed0"
+    full.mkdir()
+    rows = [{"map": f"{fam}/{1000000 + i}", "family": fam, "success_rate": s}
+            for fam, s in (("corridor", 0.6), ("rooms", 1.0)) for i in range(3)]
+    (full / "suite.json").write_text(json.dumps({"suite": "procedural", "policy": "seed0", "maps": rows}))
+    part = _suite(tmp_path / "seed1", [0.2, 0.2, 0.2])
+    with pytest.raises(ValueError, match=r"'a': aggregate: .*seed1 holds other maps than .*seed0"):
+        compare_policies({"a": [full, part]})
+    table = compare_policies({"a": [full, part]}, families=["corridor"])
+    cell = table["cells"]["a"]["corridor"]
+    assert table["families"] == ["corridor"] and (cell["runs"], cell["tasks"]) == (2, 3)
+    assert cell["mean"] == pytest.approx(0.4)
+    assert main([f"a={full},{part}", "--families", "corridor"]) == 0
 
 
 def test_bad_input_is_named_with_exit_code_2(tmp_path, capsys):

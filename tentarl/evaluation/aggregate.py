@@ -143,17 +143,21 @@ def _read(folder: str | Path) -> dict[str, Any]:
 
 
 def aggregate_runs(folders: Sequence[str | Path], *, metrics: Sequence[str] = METRICS, reps: int = 2000,
-                   seed: int = 0, by_difficulty: bool = False) -> list[dict[str, Any]]:
+                   seed: int = 0, by_difficulty: bool = False,
+                   families: Sequence[str] | None = None) -> list[dict[str, Any]]:
     """One row per (family, metric) over the runs in ``folders`` (one ``suite.json`` each, same suite).
 
-    The tasks of a family are its maps; every run must hold the same maps. With
+    The tasks of a family are its maps; every run must hold the same maps. ``families`` keeps
+    only the maps of these families before that check, so that a run evaluated on part of a
+    suite (``tentarl-eval ... families=[...]``, or joined by ``tentarl.evaluation.merge``) can
+    stand beside runs evaluated on all of it; every run must hold each of them. With
     ``by_difficulty`` a row is one (family, difficulty, metric), over the family's generated
     worlds of that difficulty (read from their names, ``family/seed@d``; other maps are left
     out), and carries ``difficulty``.
 
     Raises:
-        ValueError: a folder without ``suite.json``, runs of different suites or map sets, an
-            unknown metric (naming it).
+        ValueError: a folder without ``suite.json``, runs of different suites or map sets, a
+            folder without one of ``families``, an unknown metric (naming it).
 
     Examples:
         >>> import json, tempfile, pathlib
@@ -175,6 +179,13 @@ def aggregate_runs(folders: Sequence[str | Path], *, metrics: Sequence[str] = ME
     suites = {d.get("suite") for d in docs}
     if len(suites) > 1:
         raise ValueError(f"aggregate: the folders hold different suites {sorted(map(str, suites))}")
+    if families is not None:
+        keep = set(families)
+        for f, d in zip(folders, docs):
+            missing = sorted(keep - {r.get("family", "") for r in d["maps"]})
+            if missing:
+                raise ValueError(f"aggregate: {f} has no results for the families {missing}")
+        docs = [{**d, "maps": [r for r in d["maps"] if r.get("family", "") in keep]} for d in docs]
     maps0 = [(r["map"], r.get("family", "")) for r in docs[0]["maps"]]
     for f, d in zip(folders, docs):
         maps = [(r["map"], r.get("family", "")) for r in d["maps"]]

@@ -55,9 +55,10 @@ def compare_policies(runs: Mapping[str, Sequence[str | Path]], *, metric: str = 
                      by_difficulty: bool = False) -> dict[str, Any]:
     """Per-family IQM and interval of ``metric`` for each policy of ``runs`` (name -> its folders).
 
-    ``families`` keeps only these families (each policy must have them): a planner measured on
+    ``families`` keeps only these families (each folder must have them): a planner measured on
     part of a suite (``tentarl-eval ... families=[...]``) is then compared with the policies
-    measured on all of it, on the same worlds. With ``by_difficulty`` a row is a family at one
+    measured on all of it, on the same worlds, and a policy's seeds may mix full and partial
+    evaluations. With ``by_difficulty`` a row is a family at one
     difficulty of its generated worlds, labelled ``"corridor @0.75"``
     (:func:`~tentarl.evaluation.aggregate.aggregate_runs` with ``by_difficulty``).
 
@@ -79,12 +80,11 @@ def compare_policies(runs: Mapping[str, Sequence[str | Path]], *, metric: str = 
     family_of: dict[str, str] = {}
     worlds: dict[str, list[tuple[str, int]]] = {}
     for name, folders in runs.items():
-        rows = aggregate_runs(list(folders), metrics=[metric], reps=reps, seed=seed, by_difficulty=by_difficulty)
-        if keep is not None:
-            missing = [f for f in keep if f not in {r["family"] for r in rows}]
-            if missing:
-                raise ValueError(f"compare: {name!r} has no results for the families {missing}")
-            rows = [r for r in rows if r["family"] in keep]
+        try:
+            rows = aggregate_runs(list(folders), metrics=[metric], reps=reps, seed=seed,
+                                  by_difficulty=by_difficulty, families=keep)
+        except ValueError as e:
+            raise ValueError(f"compare: {name!r}: {e}") from e
         labels = [row_label(r) for r in rows]
         cells[name] = dict(zip(labels, rows))
         worlds[name] = [(label, r["tasks"]) for label, r in zip(labels, rows)]
