@@ -258,6 +258,7 @@ class SpaceTimeReach:
         self.emptied = torch.full((n,), -1, dtype=torch.int64)
         self.arrival[(self.reach & self.goal).flatten(1).any(1)] = 0
         self.steps = 0
+        self._box = (0, nx, 0, ny)  # where reachable cells may lie (the whole grid until the first action)
 
     def _cells(self, xy: torch.Tensor) -> torch.Tensor:
         """The cell index ``[..., 2]`` of positions ``xy`` (clamped into the grid)."""
@@ -269,9 +270,15 @@ class SpaceTimeReach:
         """``[N]`` the episodes neither reached nor emptied yet."""
         return (self.arrival < 0) & (self.emptied < 0)
 
-    def walker_cells(self, walkers: torch.Tensor, active: torch.Tensor) -> torch.Tensor:
-        """``[N, nx, ny]`` the cells all of whose points are within the walker reach of an active walker's centre."""
-        n, (nx, ny) = walkers.shape[0], self.shape
+    def walker_cells(self, walkers: torch.Tensor, active: torch.Tensor,
+                     window: tuple[int, int, int, int] | None = None) -> torch.Tensor:
+        """``[N, nx, ny]`` the cells all of whose points are within the walker reach of an active walker's centre.
+
+        With ``window = (x0, x1, y0, y1)`` only the cells ``[x0:x1, y0:y1]`` of the grid, as
+        ``[N, x1 - x0, y1 - y0]``.
+        """
+        x0, x1, y0, y1 = (0, self.shape[0], 0, self.shape[1]) if window is None else window
+        n, nx, ny = walkers.shape[0], x1 - x0, y1 - y0
         out = torch.zeros(n, nx * ny + 1, dtype=torch.bool)  # the last entry takes what falls outside
         if walkers.shape[1] == 0 or not bool(active.any()):
             return out[:, :-1].reshape(n, nx, ny)
@@ -281,8 +288,9 @@ class SpaceTimeReach:
         cells = centre[:, :, None, :] + self._walker_offsets  # [N, P, K, 2]
         pos = self.origin + cells.to(torch.float64) * res
         near = (pos - xy[:, :, None, :]).norm(dim=-1) < self._walker_reach_cells
-        inside = (cells[..., 0] >= 0) & (cells[..., 0] < nx) & (cells[..., 1] >= 0) & (cells[..., 1] < ny)
-        flat = torch.where(near & inside & active[:, :, None], cells[..., 0] * ny + cells[..., 1], nx * ny)
+        i, j = cells[..., 0] - x0, cells[..., 1] - y0
+        inside = (i >= 0) & (i < nx) & (j >= 0) & (j < ny)
+        flat = torch.where(near & inside & active[:, :, None], i * ny + j, nx * ny)
         out.scatter_(1, flat.reshape(n, -1), True)
         return out[:, :-1].reshape(n, nx, ny)
 
@@ -298,13 +306,33 @@ class SpaceTimeReach:
             raise ValueError(f"walkers must be [{n}, P, 2] with active [{n}, P], got {tuple(walkers.shape)} "
                              f"and {tuple(active.shape)}")
         self.steps += 1
-        grown = grow(self.reach, self._half_widths)
         undecided = self.undecided
-        self.reach = grown & self.free & ~self.walker_cells(walkers, active) & undecided[:, None, None]
-        reached = (self.reach & self.goal).flatten(1).any(1) & undecided
-        empty = ~self.reach.flatten(1).any(1) & undecided
-        self.arrival[reached] = self.steps
-        self.emptied[empty] = self.steps
+        rows, done = undecided.nonzero().squeeze(1), (~undecided).nonzero().squeeze(1)
+        bx0, bx1, by0, by1 = self._box
+        self.reach[done, bx0:bx1, by0:by1] = False  # decided: their cells are dropped
+        if rows.numel() == 0:
+            return
+        # only the box around the undecided episodes' reachable cells that one action can reach:
+        # outside it the growth is empty, so the result is that of the whole grid
+        x0, x1, y0, y1 = self._box = self._window(self.reach[rows, bx0:bx1, by0:by1], bx0, by0)
+        grown = grow(self.reach[rows, x0:x1, y0:y1], self._half_widths)
+        taken = self.walker_cells(walkers[rows], active[rows], (x0, x1, y0, y1))
+        new = grown & self.free[rows, x0:x1, y0:y1] & ~taken
+        self.reach[rows, x0:x1, y0:y1] = new
+        reached = (new & self.goal[rows, x0:x1, y0:y1]).flatten(1).any(1)
+        empty = ~new.flatten(1).any(1)
+        self.arrival[rows[reached]] = self.steps
+        self.emptied[rows[empty]] = self.steps
+
+    def _window(self, reach: torch.Tensor, x0: int, y0: int) -> tuple[int, int, int, int]:
+        """``(x0, x1, y0, y1)``: the cells of ``reach`` ``[M, w, h]`` (the grid from ``(x0, y0)`` on)
+        and one action's growth around them."""
+        rows, cols = reach.any(2).any(0).nonzero(), reach.any(1).any(0).nonzero()
+        if rows.numel() == 0:
+            return x0, x0, y0, y0
+        m = self._half_widths[0]
+        return (max(x0 + int(rows.min()) - m, 0), min(x0 + int(rows.max()) + m + 1, self.shape[0]),
+                max(y0 + int(cols.min()) - m, 0), min(y0 + int(cols.max()) + m + 1, self.shape[1]))
 
 
 def oracle_episodes(env: Any, *, map_name: str = "", max_steps: int | None = None, spl_reference: str = "geodesic",
