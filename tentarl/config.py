@@ -240,16 +240,32 @@ def load_yaml(cls: type[C], path: str | Path) -> C:
         >>> load_yaml(EnvConfig, p).max_steps
         300
     """
+    return from_plain(cls, read_yaml(path), where=str(path))
+
+
+def read_yaml(path: str | Path) -> Any:
+    """The plain data of a YAML file, read safely (no code runs).
+
+    Raises:
+        ConfigError: for a missing file or invalid YAML, naming the file.
+
+    Examples:
+        >>> import os, tempfile
+        >>> from tentarl.config import read_yaml
+        >>> p = os.path.join(tempfile.mkdtemp(), "x.yaml")
+        >>> _ = open(p, "w").write("a: {b: 1}\\n")
+        >>> read_yaml(p)
+        {'a': {'b': 1}}
+    """
     import yaml
 
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"config file {str(path)!r} does not exist")
     try:
-        data = yaml.safe_load(path.read_text())
+        return yaml.safe_load(path.read_text())
     except yaml.YAMLError as err:
         raise ConfigError(f"{path}: not valid YAML: {err}") from None
-    return from_plain(cls, data, where=str(path))
 
 
 def group_options(group: str) -> list[str]:

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import abc
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import torch
 
@@ -283,19 +283,25 @@ class RobotPreset:
     resolution: float = 0.1
 
 
-ROBOT_PRESETS: dict[str, RobotPreset] = {
-    "turtlebot3": RobotPreset(
-        name="turtlebot3",
-        primitives=PrimitiveConfig(
-            n_v=5, v_min=0.01, v_max=0.5, n_w=21, w_max=2.0, sample_height=0.2
-        ),
-        priority_box=((-0.25, 0.25), (-0.25, 0.25), (0.0, 0.65)),
-        support_box=((-0.5, 0.5), (-0.5, 0.5), (0.0, 0.9)),
-        footprint=((-0.2, 0.25), (-0.2, 0.2), (0.0, 0.6)),
-        height=0.9,
-        tau_priority=0.25,
-        tau_support=0.5,
+_TURTLEBOT3 = RobotPreset(
+    name="turtlebot3",
+    primitives=PrimitiveConfig(
+        n_v=5, v_min=0.01, v_max=0.5, n_w=21, w_max=2.0, sample_height=0.2
     ),
+    priority_box=((-0.25, 0.25), (-0.25, 0.25), (0.0, 0.65)),
+    support_box=((-0.5, 0.5), (-0.5, 0.5), (0.0, 0.9)),
+    footprint=((-0.2, 0.25), (-0.2, 0.2), (0.0, 0.6)),
+    height=0.9,
+    tau_priority=0.25,
+    tau_support=0.5,
+)
+
+ROBOT_PRESETS: dict[str, RobotPreset] = {
+    "turtlebot3": _TURTLEBOT3,
+    # the Turtlebot3 that may also reverse: the paper's five forward speeds and two backward ones
+    # (v = linspace(-0.235, 0.5, 7) = -0.235, -0.1125, 0.01, ..., 0.5), the same boxes
+    "turtlebot3_reverse": replace(_TURTLEBOT3, name="turtlebot3_reverse",
+                                  primitives=replace(_TURTLEBOT3.primitives, n_v=7, v_min=-0.235)),
     "stretch": RobotPreset(
         name="stretch",
         primitives=PrimitiveConfig(
@@ -405,7 +411,7 @@ class MotionPrimitives:
 
     @classmethod
     def from_preset(cls, name: str, *, dtype: torch.dtype = torch.float32) -> MotionPrimitives:
-        """The primitives of a robot preset (``"turtlebot3"`` or ``"stretch"``).
+        """The primitives of a robot preset (a key of :data:`ROBOT_PRESETS`: ``"turtlebot3"``, ``"turtlebot3_reverse"``, ``"stretch"``).
 
         Examples:
             >>> from tentarl.primitives import MotionPrimitives

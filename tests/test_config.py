@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.resources
 import os
 import pickle
@@ -62,7 +63,7 @@ def test_no_yaml_copy_of_the_defaults():
     (["env.max_steps=0"], r"env.max_steps must be a positive int"),
     (["ppo=turbo"], r"ppo/turbo"),
     (["recipe=nope"], r"recipe/nope"),
-    (["protocol=nope"], r"protocol/nope.*worlds worlds_patrol worlds_patrol_levels worlds_patrol_surround worlds_patrol_surround_space worlds_patrol_uniform worlds_social"),
+    (["protocol=nope"], r"protocol/nope.*worlds worlds_patrol worlds_patrol_levels worlds_patrol_surround worlds_patrol_surround_reverse worlds_patrol_surround_space worlds_patrol_uniform worlds_social"),
 ])
 def test_type_key_and_range_errors_name_the_value(overrides, match):
     with pytest.raises(ConfigError, match=match):
@@ -165,6 +166,14 @@ def test_protocol_worlds_patrol_surround_space_adds_the_personal_space_term():
     social = load_config(["recipe=tentabot_fc", "protocol=worlds_social"]).env
     assert (space.env.personal_space_weight, space.env.personal_space_distance) == (
         social.personal_space_weight, social.personal_space_distance)
+
+
+def test_protocol_worlds_patrol_surround_reverse_drives_the_reversing_turtlebot():
+    rev = load_config(["recipe=tentabot_1dcnn_fc", "protocol=worlds_patrol_surround_reverse"])
+    surround = load_config(["recipe=tentabot_1dcnn_fc", "protocol=worlds_patrol_surround"])
+    assert rev.robot == "turtlebot3_reverse" and surround.robot == "turtlebot3"
+    assert rev == dataclasses.replace(surround, protocol_name="worlds_patrol_surround_reverse",
+                                      robot="turtlebot3_reverse")
 
 
 # ------------------------------------------------------------------------------ run folders

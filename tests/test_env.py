@@ -130,6 +130,22 @@ def test_step_invariants():
         td.set("done", out["done"])
 
 
+def test_the_reversing_turtlebot_backs_away_along_its_heading():
+    """turtlebot3_reverse: its slowest row (v = -0.235 m/s, w = 0) drives the base backwards."""
+    env = make_env(map="t0s", robot="turtlebot3_reverse", num_envs=2, seed=0, use_depth_camera=False)
+    assert env.action_spec.space.n == 147
+    td = env.reset()
+    start = td["robot_pose"].clone()
+    back = env.primitives.action_index(i_v=0, i_w=10)
+    for _ in range(6):
+        td = env.step(_act(env, td, back))["next"]
+    heading = torch.stack([start[:, 2].cos(), start[:, 2].sin()], -1)
+    along = ((td["robot_pose"][:, :2] - start[:, :2]) * heading).sum(-1)
+    # 0.9 s at up to 0.235 m/s, less the 0.1 s the drive takes to reach it
+    assert (along < -0.15).all() and (along > -0.235 * 0.9 - 1e-3).all(), along
+    assert (td["robot_velocity"][:, 0] < -0.2).all()
+
+
 @pytest.mark.parametrize("robot", ["turtlebot3", "stretch"])
 def test_partial_reset_leaves_other_worlds_untouched(robot):
     env = make_env(map="t2d", robot=robot, num_envs=3, seed=0)
@@ -323,6 +339,28 @@ def test_config_files_validated(tmp_path):
         load_robot_config(robot)
     robot.write_text("name: r\nasset: turtlebot3\npreset: turtlebot3\ndepth_camera:\n  pixels: 3\n")
     with pytest.raises(ValueError, match=r"depth_camera.*pixels"):
+        load_robot_config(robot)
+
+
+def test_a_robot_yaml_may_start_from_another_and_hold_only_what_differs(tmp_path):
+    base = load_robot_config("turtlebot3")
+    rev = load_robot_config("turtlebot3_reverse")
+    assert (rev.name, rev.preset) == ("turtlebot3_reverse", "turtlebot3_reverse")
+    assert (rev.asset, rev.drive, rev.lidar, rev.depth_camera) == (base.asset, base.drive, base.lidar, base.depth_camera)
+    # mappings merge key by key: one LiDAR number changed, the others the base's
+    robot = tmp_path / "noisy.yaml"
+    robot.write_text("base: turtlebot3\nname: noisy\nlidar:\n  noise_std: 0.05\n")
+    noisy = load_robot_config(robot)
+    assert noisy.lidar.noise_std == 0.05 and noisy.lidar.num_beams == base.lidar.num_beams
+    assert noisy.depth_camera == base.depth_camera
+    robot.write_text("base: r2d2\nname: x\n")
+    with pytest.raises(ValueError, match=r"unknown robot 'r2d2'; shipped: \[.*'turtlebot3'"):
+        load_robot_config(robot)
+    robot.write_text(f"base: {robot}\nname: x\n")
+    with pytest.raises(ValueError, match=r"noisy.yaml: base: .* leads back to noisy.yaml"):
+        load_robot_config(robot)
+    robot.write_text("base: turtlebot3\nname: x\nlidar:\n  num_beams: -3\n")
+    with pytest.raises(ValueError, match=r"noisy.yaml: lidar.num_beams"):
         load_robot_config(robot)
 
 

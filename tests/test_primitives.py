@@ -69,7 +69,14 @@ def test_presets():
     assert tb.path_lengths.max() == pytest.approx(4.0, abs=1e-3)
     st = MotionPrimitives.from_preset("stretch")
     assert st.num_trajectories == 189
-    assert set(ROBOT_PRESETS) == {"turtlebot3", "stretch"}
+    assert set(ROBOT_PRESETS) == {"turtlebot3", "turtlebot3_reverse", "stretch"}
+    # the reversing turtlebot: the paper's five forward speeds and two backward ones, the same rest action
+    rv = MotionPrimitives.from_preset("turtlebot3_reverse")
+    speeds = sorted(set(rv.actions[:, 0].tolist()))
+    assert speeds == pytest.approx([-0.235, -0.1125] + sorted(set(tb.actions[:, 0].tolist())), abs=1e-6)
+    assert rv.num_trajectories == 147 and rv.actions[rv.rest_action_index].tolist() == pytest.approx([0.01, 0.0])
+    back = rv.samples[rv.action_index(i_v=0, i_w=10), -1]
+    assert back[0] == pytest.approx(-0.235 * 8.0, abs=1e-4) and back[1] == pytest.approx(0.0, abs=1e-6)
     with pytest.raises(ValueError, match="unknown robot preset 'roomba'"):
         MotionPrimitives.from_preset("roomba")
     with pytest.raises(ValueError, match="outside"):

@@ -95,7 +95,7 @@ def make_env(
     Args:
         map: a map name (``"t0s"``...), a YAML path, a :class:`tentarl.sim.maps.MapSpec`, or a
             list of them (one per world, or cycled to ``num_envs``).
-        robot: robot name (``"turtlebot3"`` or ``"stretch"``) or config path; default: the
+        robot: robot name (``"turtlebot3"``, ``"turtlebot3_reverse"`` or ``"stretch"``) or config path; default: the
             recipe's, else ``"turtlebot3"``.
         num_envs: number of worlds ``N`` (``None`` with a list: one world per entry).
         seed: seed of the env's generator.

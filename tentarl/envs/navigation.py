@@ -104,7 +104,7 @@ class NavigationEnv(EnvBase):
 
     Args:
         maps: one :class:`tentarl.sim.maps.MapSpec` per world (worlds may hold different maps).
-        robot: robot name (``"turtlebot3"``, ``"stretch"``), config path or
+        robot: robot name (``"turtlebot3"``, ``"turtlebot3_reverse"``, ``"stretch"``), config path or
             :class:`tentarl.sim.robots.Robot`.
         config: an :class:`tentarl.envs.config.EnvConfig` (default: ``configs/env/default.yaml``).
         seed: seed of the env's generator (starts, goals, pedestrians, sensor noise).

@@ -33,7 +33,6 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import yaml
 
 from tentarl.primitives import ROBOT_PRESETS, RobotPreset
 from tentarl.sensors.depth import DepthCameraConfig
@@ -171,12 +170,29 @@ class RobotConfig:
 def load_robot_config(name_or_path: str | Path) -> RobotConfig:
     """Loads and validates a robot config by name (``configs/robot/<name>.yaml``) or path.
 
+    A robot YAML may start from another robot, ``base: <name>`` (a shipped name or a path), and
+    hold only what differs; mappings merge key by key, everything else replaces the base's value.
+
+    Raises:
+        ConfigError: an unknown robot or base (naming it and the shipped ones), a base that leads
+            back to itself, or what :func:`tentarl.config.from_plain` refuses (naming the file).
+
     Examples:
         >>> from tentarl.sim.robots import load_robot_config
         >>> load_robot_config("turtlebot3").depth_camera.width
         32
+        >>> rev = load_robot_config("turtlebot3_reverse")     # base: turtlebot3
+        >>> rev.preset, rev.lidar == load_robot_config("turtlebot3").lidar
+        ('turtlebot3_reverse', True)
     """
-    from tentarl.config import ConfigError, load_yaml
+    from tentarl.config import from_plain
+
+    path = _robot_path(name_or_path)
+    return from_plain(RobotConfig, _robot_data(path, ()), where=str(path))
+
+
+def _robot_path(name_or_path: str | Path) -> Path:
+    from tentarl.config import ConfigError
 
     path = Path(name_or_path)
     if path.suffix not in (".yaml", ".yml"):
@@ -184,7 +200,30 @@ def load_robot_config(name_or_path: str | Path) -> RobotConfig:
         if not path.is_file():
             known = sorted(p.stem for p in config_dir("robot").glob("*.yaml"))
             raise ConfigError(f"unknown robot {str(name_or_path)!r}; shipped: {known}")
-    return load_yaml(RobotConfig, path)
+    return path
+
+
+def _robot_data(path: Path, chain: tuple[Path, ...]) -> Any:
+    """The plain data of a robot YAML with its ``base`` chain merged in."""
+    from tentarl.config import ConfigError, read_yaml
+
+    data = read_yaml(path)
+    if not isinstance(data, dict) or "base" not in data:
+        return data
+    data = dict(data)
+    base = data.pop("base")
+    if not isinstance(base, str):
+        raise ConfigError(f"{path}: base: expected a robot name or YAML path, got {base!r}")
+    base_path = _robot_path(base)
+    if base_path.resolve() in {p.resolve() for p in (*chain, path)}:
+        raise ConfigError(f"{path}: base: {base!r} leads back to {path.name}")
+    return _merge(_robot_data(base_path, (*chain, path)), data)
+
+
+def _merge(base: Any, over: Any) -> Any:
+    if isinstance(base, dict) and isinstance(over, dict):
+        return {**base, **{k: _merge(base.get(k), v) if k in base else v for k, v in over.items()}}
+    return over
 
 
 class Robot:
