@@ -33,7 +33,6 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-
 from tentarl.primitives import ROBOT_PRESETS, RobotPreset
 from tentarl.sensors.depth import DepthCameraConfig
 from tentarl.sensors.lidar import LidarConfig
