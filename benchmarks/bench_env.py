@@ -1,7 +1,7 @@
 """Throughput of NavigationEnv: env steps/s and where the time goes.
 
 Prints, for N = 1, 16, 64 worlds of T2(D) with full sensing (LiDAR 360 beams + the depth camera
-of configs/robot/turtlebot3.yaml), world-steps per second (``N`` x batched steps per second)
+of configs/robots/turtlebot3.yaml), world-steps per second (``N`` x batched steps per second)
 and the split of a step (shares of wall time): physics (``mj_step`` x 15, pedestrian mocap
 update, kinematics and collision refresh), pedestrians (social force model; runs in a worker
 thread during ``mj_step``, so only the time waited for it after ``mj_step`` counts), ray casts

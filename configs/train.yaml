@@ -34,7 +34,8 @@ hydra:
         ppo.num_workers=N output_dir=PATH (default runs/<recipe>-<protocol or ppo set>-seed<seed>; an
         existing run folder resumes, if its settings are these but for total_frames, devices, threads
         and logging) resume=false (start over; the old run moves to previous/<UTC time>/)
-        progress=false threads=N env.<field>=value
+        progress=false threads=N env.<field>=value robot=NAME (a robot of configs/robots, listed
+        above as "robots", or a robot YAML path)
       Sweeps: tentarl-train -m seed=0,1,2 ...   Resolved config: --cfg job
 
       Defaults of this command line (tentarl.training.TrainConfig):

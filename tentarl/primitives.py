@@ -234,7 +234,7 @@ Box = tuple[tuple[float, float], tuple[float, float], tuple[float, float]]
 
 @dataclass(frozen=True, kw_only=True)
 class PrimitiveConfig:
-    """How the primitives of a differential-drive robot are sampled (mirrors ``configs/robot``).
+    """How the primitives of a differential-drive robot are sampled (mirrors ``configs/robots``).
 
     Examples:
         >>> from tentarl.primitives import PrimitiveConfig

@@ -63,6 +63,7 @@ def test_no_yaml_copy_of_the_defaults():
     (["env.max_steps=0"], r"env.max_steps must be a positive int"),
     (["ppo=turbo"], r"ppo/turbo"),
     (["recipe=nope"], r"recipe/nope"),
+    (["robot=r2d2"], r"robot: unknown robot 'r2d2'; shipped: \[.*'turtlebot3', 'turtlebot3_reverse'\]"),
     (["protocol=nope"], r"protocol/nope.*worlds worlds_patrol worlds_patrol_levels worlds_patrol_surround worlds_patrol_surround_reverse worlds_patrol_surround_space worlds_patrol_uniform worlds_social"),
 ])
 def test_type_key_and_range_errors_name_the_value(overrides, match):
@@ -174,6 +175,9 @@ def test_protocol_worlds_patrol_surround_reverse_drives_the_reversing_turtlebot(
     assert rev.robot == "turtlebot3_reverse" and surround.robot == "turtlebot3"
     assert rev == dataclasses.replace(surround, protocol_name="worlds_patrol_surround_reverse",
                                       robot="turtlebot3_reverse")
+    # the robot is a plain key on the command line too (its YAMLs live in configs/robots, no group)
+    assert load_config(["recipe=tentabot_1dcnn_fc", "protocol=worlds_patrol_surround",
+                        "protocol_name=worlds_patrol_surround_reverse", "robot=turtlebot3_reverse"]) == rev
 
 
 # ------------------------------------------------------------------------------ run folders

@@ -1,6 +1,6 @@
 # @package _global_
 # Protocol worlds_patrol_surround_reverse: worlds_patrol_surround driven by the Turtlebot3 that may
-# also reverse (configs/robot/turtlebot3_reverse.yaml: the paper's five forward speeds and
+# also reverse (configs/robots/turtlebot3_reverse.yaml: the paper's five forward speeds and
 # v = -0.235 and -0.1125 m/s, 147 actions and primitives instead of 105). Most pedestrian failures
 # left are walkers walking into the robot (`walked into` in families.md), and the forward-only
 # robot can only turn away from one; the oracle, which may step back, wins every episode of

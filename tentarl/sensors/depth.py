@@ -41,7 +41,7 @@ __all__ = [
 
 @dataclass(frozen=True, kw_only=True)
 class DepthCameraConfig:
-    """Settings of a depth camera (mirrors ``depth_camera`` in ``configs/robot/*.yaml``).
+    """Settings of a depth camera (mirrors ``depth_camera`` in ``configs/robots/*.yaml``).
 
     Args:
         site: name of the camera site in the robot's MJCF.

@@ -28,7 +28,7 @@ __all__ = ["LidarConfig", "LidarReading", "lidar_directions", "process_lidar"]
 
 @dataclass(frozen=True, kw_only=True)
 class LidarConfig:
-    """Settings of a 2D LiDAR (mirrors the ``lidar`` block of ``configs/robot/*.yaml``).
+    """Settings of a 2D LiDAR (mirrors the ``lidar`` block of ``configs/robots/*.yaml``).
 
     Args:
         site: name of the sensor site in the robot's MJCF.

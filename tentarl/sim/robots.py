@@ -1,7 +1,7 @@
 """Robots: MJCF assets, their YAML configuration and the MuJoCo drive set-up.
 
 A robot is an MJCF file in ``tentarl/assets/robots/`` (see the comment at the top of each) plus
-a config ``configs/robot/<name>.yaml`` read into the schema :class:`RobotConfig`: which
+a config ``configs/robots/<name>.yaml`` read into the schema :class:`RobotConfig`: which
 :data:`tentarl.primitives.ROBOT_PRESETS` entry gives its motion primitives and boxes, the drive's
 acceleration limits, the LiDAR and depth camera, and the targets of its other joints (Stretch's
 pan-tilt head).
@@ -62,7 +62,7 @@ def config_dir(group: str) -> Path:
 
     Examples:
         >>> from tentarl.sim.robots import config_dir
-        >>> (config_dir("robot") / "turtlebot3.yaml").is_file()
+        >>> (config_dir("robots") / "turtlebot3.yaml").is_file()
         True
     """
     try:
@@ -129,7 +129,7 @@ class DriveConfig:
 
 @dataclass(frozen=True, kw_only=True)
 class RobotConfig:
-    """A robot (the schema of ``configs/robot/<name>.yaml``; unknown keys are refused).
+    """A robot (the schema of ``configs/robots/<name>.yaml``; unknown keys are refused).
 
     Args:
         name: robot name.
@@ -167,7 +167,7 @@ class RobotConfig:
 
 
 def load_robot_config(name_or_path: str | Path) -> RobotConfig:
-    """Loads and validates a robot config by name (``configs/robot/<name>.yaml``) or path.
+    """Loads and validates a robot config by name (``configs/robots/<name>.yaml``) or path.
 
     A robot YAML may start from another robot, ``base: <name>`` (a shipped name or a path), and
     hold only what differs; mappings merge key by key, everything else replaces the base's value.
@@ -195,9 +195,9 @@ def _robot_path(name_or_path: str | Path) -> Path:
 
     path = Path(name_or_path)
     if path.suffix not in (".yaml", ".yml"):
-        path = config_dir("robot") / f"{name_or_path}.yaml"
+        path = config_dir("robots") / f"{name_or_path}.yaml"
         if not path.is_file():
-            known = sorted(p.stem for p in config_dir("robot").glob("*.yaml"))
+            known = sorted(p.stem for p in config_dir("robots").glob("*.yaml"))
             raise ConfigError(f"unknown robot {str(name_or_path)!r}; shipped: {known}")
     return path
 

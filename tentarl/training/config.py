@@ -225,7 +225,7 @@ class TrainConfig:
         protocol_name: the training protocol (``configs/protocol``, e.g. ``worlds``) the run was
             composed with, if any; it names the default run folder instead of the PPO set.
         observation, model, ppo, curriculum: the recipe's parts.
-        robot: robot config name (``configs/robot``).
+        robot: robot config name (``configs/robots``).
         env: the navigation env's settings (``env.<field>=value`` on the command line).
         total_frames: frames of the run (``None``: the curriculum's total).
         seed: seed of the networks, the update and the collector's worlds.
@@ -347,10 +347,12 @@ class TrainConfig:
 
                 if not torch.cuda.is_available():
                     raise ValueError(f"{name}={dev!r} but CUDA is not available on this machine")
-        from tentarl.primitives import ROBOT_PRESETS
+        from tentarl.sim.robots import load_robot_config
 
-        if self.robot not in ROBOT_PRESETS:
-            raise ValueError(f"robot: unknown preset {self.robot!r}; known: {sorted(ROBOT_PRESETS)}")
+        try:
+            load_robot_config(self.robot)  # a shipped name or a YAML path
+        except ValueError as err:
+            raise ValueError(f"robot: {err}") from None
         try:
             check_compatible(self.observation, self.model)
         except ValueError as err:
