@@ -30,7 +30,7 @@ def _walkers(spec, n: int) -> tuple[torch.Tensor, torch.Tensor]:
 def measure(map_name: str, *, episodes: int, steps: int) -> dict[str, float]:
     """Milliseconds per action: window and whole grid, over actions ``[0, steps)`` and ``[steps, 2 steps)``."""
     from tentarl.envs import make_env
-    from tentarl.evaluation.oracle import OracleRobot, SpaceTimeReach, grow
+    from tentarl.evaluation.oracle import OracleRobot, SpaceTimeReach
 
     env = make_env(map=map_name, num_envs=1, seed=0, use_depth_camera=False)
     robot = OracleRobot.of_env(env)
@@ -41,20 +41,18 @@ def measure(map_name: str, *, episodes: int, steps: int) -> dict[str, float]:
     goals = torch.tensor([[sum(goal.x) / 2, sum(goal.y) / 2]], dtype=torch.float64).expand(episodes, -1)
     walkers, active = _walkers(spec, episodes)
     reach = SpaceTimeReach(spec, starts, goals, robot=robot)
-    whole = reach.reach.clone()
+    whole = SpaceTimeReach(spec, starts, goals, robot=robot)
     out = {"cells": float(reach.shape[0] * reach.shape[1])}
     for phase in ("early", "late"):
         t_window = t_whole = 0.0
         for _ in range(steps):
-            undecided = reach.undecided
             t0 = time.perf_counter()
             reach.advance(walkers, active)
             t1 = time.perf_counter()
-            whole = grow(whole, reach._half_widths) & reach.free & ~reach.walker_cells(walkers, active) \
-                & undecided[:, None, None]
+            whole.advance(walkers, active, window=False)
             t2 = time.perf_counter()
             t_window, t_whole = t_window + t1 - t0, t_whole + t2 - t1
-        if not torch.equal(whole, reach.reach):
+        if not torch.equal(whole.reach, reach.reach):
             raise RuntimeError(f"{map_name}: the window and the whole grid disagree")
         out[f"{phase} window"] = 1000 * t_window / steps
         out[f"{phase} whole"] = 1000 * t_whole / steps

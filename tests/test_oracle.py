@@ -92,18 +92,17 @@ def test_growing_only_the_box_around_the_reachable_cells_is_growing_the_whole_gr
     starts = torch.tensor([[4.6, 2.0], [1.0, 2.0], [1.0, 0.6]])
     goals = torch.tensor([[5.0, 2.0], [5.0, 2.0], [5.0, 3.4]])
     reach = SpaceTimeReach(room, starts, goals, robot=ROBOT)
-    whole = reach.reach.clone()
-    hw = step_half_widths(ROBOT.cells_per_step)
+    whole = SpaceTimeReach(room, starts, goals, robot=ROBOT)
     ys = torch.arange(0.25, 4.0, 0.5)
     active = torch.ones(3, 8, dtype=torch.bool)
     active[2, 0] = False  # a gap along the south wall for the third episode
     for t in range(60):
         x = max(5.8 - 0.15 * t, 0.2)
         walkers = torch.stack([torch.full_like(ys, x), ys], -1)[None].expand(3, -1, -1)
-        undecided = reach.undecided
-        whole = grow(whole, hw) & reach.free & ~reach.walker_cells(walkers, active) & undecided[:, None, None]
         reach.advance(walkers, active)
-        assert torch.equal(reach.reach, whole), t
+        whole.advance(walkers, active, window=False)
+        assert torch.equal(reach.reach, whole.reach), t
+    assert torch.equal(reach.arrival, whole.arrival) and torch.equal(reach.emptied, whole.emptied)
     assert int(reach.arrival[0]) > 0 and int(reach.emptied[1]) > 0 and int(reach.arrival[2]) > 0
 
 

@@ -145,7 +145,7 @@ class OracleRobot:
         near = float(cfg.failure_distance) - float(slack)
         if near < 0:
             raise ValueError(f"slack ({slack!r}) exceeds env.failure_distance ({cfg.failure_distance!r})")
-        return cls(speed=float(base.primitives.actions[:, 0].max()), dt=float(cfg.action_duration), clearance=near,
+        return cls(speed=float(base.primitives.actions[:, 0].abs().max()), dt=float(cfg.action_duration), clearance=near,
                    pedestrian_clearance=near, goal_tolerance=float(cfg.goal_tolerance), cells_per_step=cells_per_step)
 
 
@@ -294,9 +294,13 @@ class SpaceTimeReach:
         out.scatter_(1, flat.reshape(n, -1), True)
         return out[:, :-1].reshape(n, nx, ny)
 
-    def advance(self, walkers: torch.Tensor, active: torch.Tensor) -> None:
+    def advance(self, walkers: torch.Tensor, active: torch.Tensor, *, window: bool = True) -> None:
         """One action: grow the reachable cells by one action's travel and remove those the walkers
         (``[N, P, 2]`` positions at the end of the action, ``[N, P]`` active) take.
+
+        ``window=False`` works on the whole grid instead of the box one action can reach around
+        the undecided episodes' cells: the same cells, at the cost of every cell of the map (the
+        reference the tests and ``benchmarks/bench_oracle.py`` compare the window with).
 
         Raises:
             ValueError: walker tensors of the wrong shape.
@@ -314,7 +318,8 @@ class SpaceTimeReach:
             return
         # only the box around the undecided episodes' reachable cells that one action can reach:
         # outside it the growth is empty, so the result is that of the whole grid
-        x0, x1, y0, y1 = self._box = self._window(self.reach[rows, bx0:bx1, by0:by1], bx0, by0)
+        x0, x1, y0, y1 = self._box = (self._window(self.reach[rows, bx0:bx1, by0:by1], bx0, by0) if window
+                                      else (0, self.shape[0], 0, self.shape[1]))
         grown = grow(self.reach[rows, x0:x1, y0:y1], self._half_widths)
         taken = self.walker_cells(walkers[rows], active[rows], (x0, x1, y0, y1))
         new = grown & self.free[rows, x0:x1, y0:y1] & ~taken

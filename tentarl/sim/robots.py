@@ -216,13 +216,10 @@ def _robot_data(path: Path, chain: tuple[Path, ...]) -> Any:
     base_path = _robot_path(base)
     if base_path.resolve() in {p.resolve() for p in (*chain, path)}:
         raise ConfigError(f"{path}: base: {base!r} leads back to {path.name}")
-    return _merge(_robot_data(base_path, (*chain, path)), data)
+    from omegaconf import OmegaConf
 
-
-def _merge(base: Any, over: Any) -> Any:
-    if isinstance(base, dict) and isinstance(over, dict):
-        return {**base, **{k: _merge(base.get(k), v) if k in base else v for k, v in over.items()}}
-    return over
+    merged = OmegaConf.merge(OmegaConf.create(_robot_data(base_path, (*chain, path))), OmegaConf.create(data))
+    return OmegaConf.to_container(merged, resolve=False)
 
 
 class Robot:
