@@ -64,7 +64,7 @@ def test_no_yaml_copy_of_the_defaults():
     (["ppo=turbo"], r"ppo/turbo"),
     (["recipe=nope"], r"recipe/nope"),
     (["robot=r2d2"], r"robot: unknown robot 'r2d2'; shipped: \[.*'turtlebot3', 'turtlebot3_reverse'\]"),
-    (["protocol=nope"], r"protocol/nope.*worlds worlds_patrol worlds_patrol_levels worlds_patrol_surround worlds_patrol_surround_reverse worlds_patrol_surround_space worlds_patrol_uniform worlds_social"),
+    (["protocol=nope"], r"protocol/nope.*worlds worlds_patrol worlds_patrol_levels worlds_patrol_surround worlds_patrol_surround_caution worlds_patrol_surround_reverse worlds_patrol_surround_space worlds_patrol_uniform worlds_social"),
 ])
 def test_type_key_and_range_errors_name_the_value(overrides, match):
     with pytest.raises(ConfigError, match=match):
@@ -167,6 +167,16 @@ def test_protocol_worlds_patrol_surround_space_adds_the_personal_space_term():
     social = load_config(["recipe=tentabot_fc", "protocol=worlds_social"]).env
     assert (space.env.personal_space_weight, space.env.personal_space_distance) == (
         social.personal_space_weight, social.personal_space_distance)
+
+
+def test_protocol_worlds_patrol_surround_caution_charges_a_failure_more_than_a_timeout():
+    caution = load_config(["recipe=tentabot_1dcnn_fc", "protocol=worlds_patrol_surround_caution"])
+    surround = load_config(["recipe=tentabot_1dcnn_fc", "protocol=worlds_patrol_surround"])
+    assert caution == dataclasses.replace(surround, protocol_name="worlds_patrol_surround_caution",
+                                          env=surround.env.replace(failure_reward=-15.0))
+    # the timeout keeps the paper's reward, so a failure now costs more than running out of time
+    assert caution.env.timeout_reward == surround.env.timeout_reward == -5.0
+    assert caution.env.failure_reward == 3 * surround.env.failure_reward
 
 
 def test_protocol_worlds_patrol_surround_reverse_drives_the_reversing_turtlebot():
