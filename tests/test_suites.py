@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -11,7 +12,8 @@ from scipy.stats import trim_mean
 from tentarl.evaluation.aggregate import aggregate_runs, iqm, main as aggregate_main, stratified_bootstrap_ci
 from tentarl.evaluation.metrics import EpisodeLog
 from tentarl.evaluation.suites import family_rows, list_suites, load_suite, widen_regions, write_suite_results
-from tentarl.sim.maps import load_map
+from tentarl.sim.maps import PedestrianGroup, load_map, rect_gap
+from tentarl.sim.worlds.builder import WALKER_START_GAP
 from tentarl.sim.worlds import TEST_SEEDS, TRAIN_SEEDS, parse_world_name
 
 
@@ -36,6 +38,34 @@ def test_paper_random_widens_the_points_to_regions_around_them():
     assert np.median(areas) >= 2.0  # most are close to 2 x 2 m
     m3 = widen_regions(load_map("m3"), 2.0).goal_regions[0]
     assert (m3.x, m3.y) == ((-10.5, -8.5), (-1.0, 1.0))
+
+
+def _spawn_gap(region, group):
+    half = (group.spread[0] / 2, group.spread[1] / 2)
+    return rect_gap((region.x, region.y), ((group.start[0] - half[0], group.start[0] + half[0]),
+                                           (group.start[1] - half[1], group.start[1] + half[1])))
+
+
+def test_paper_random_start_regions_keep_clear_of_the_walkers_spawn():
+    suite = load_suite("paper_random")
+    for spec, orig in zip(suite.maps, (load_map(f"m{k}") for k in range(1, 6))):
+        for new, old in zip(spec.start_regions, orig.start_regions):
+            for g in spec.pedestrians:
+                # never nearer a walker than the authors' point, nor nearer than the worlds' gap
+                assert _spawn_gap(new, g) >= min(_spawn_gap(old, g), WALKER_START_GAP) - 1e-9, (spec.name, g.name)
+    # M1: the authors' point (-0.25, 0) is 0.99 m behind the two walkers' spawn at (0.75, 0), so
+    # the region may not grow towards them (it grew to x = 0.75 before); it still widens back and sideways
+    m1 = suite.maps[0].start_regions[0]
+    assert (m1.x, m1.y) == ((-0.65, -0.25), (-1.0, 1.0))
+    # a walker 2 m ahead of the point stops the region's growth 1.5 m from its spawn
+    m4 = load_map("m4")
+    (sx, sy) = (m4.start_regions[0].x[0], m4.start_regions[0].y[0])
+    walker = PedestrianGroup(name="w", start=(sx + 2.0, sy), spread=(0.0, 0.0),
+                             waypoints=((sx + 2.0, sy - 1.0),), speed_mean=0.2, speed_std=0.0)
+    free = widen_regions(m4, 2.0).start_regions[0]
+    near = widen_regions(dataclasses.replace(m4, pedestrians=(walker,)), 2.0).start_regions[0]
+    assert free.x[1] > sx + 0.5 and near.x[1] == pytest.approx(sx + 0.5)
+    assert (near.x[0], near.y) == (free.x[0], free.y)
 
 
 def test_procedural_has_20_test_seed_worlds_per_family():

@@ -51,7 +51,7 @@ from pathlib import Path
 from typing import Any
 
 from tentarl.files import atomic_write_text
-from tentarl.sim.maps import MapSpec, Region
+from tentarl.sim.maps import MapSpec, Region, rect_gap
 
 __all__ = ["Suite", "SuiteConfig", "WorldsConfig", "list_suites", "suite_path", "load_suite", "widen_regions", "run_suite", "family_rows", "difficulty_rows", "world_difficulty",
            "read_suite_results", "write_suite_results", "write_suite_doc"]
@@ -208,8 +208,14 @@ def widen_regions(spec: MapSpec, size: float, *, step: float = 0.1) -> MapSpec:
 
     Each side grows by ``step`` in turn while the region stays inside the bounds and at least
     the map's clearance from every wall and obstacle, up to ``size / 2`` beyond the original
-    point (so a region next to a wall is narrower on that side). The result is named
-    ``<name>_random``, keeps the fixed start yaw, and is validated (goal reachable).
+    point (so a region next to a wall is narrower on that side). A start region also keeps
+    :data:`~tentarl.sim.worlds.builder.WALKER_START_GAP` (1.5 m, the generated worlds' rule)
+    from every pedestrian group's spawn area (``start +- spread / 2``), or, where the authors'
+    point is nearer, comes no closer than their point: a randomised start never puts the robot
+    nearer a walker than the authors did (M1's point is 1.0 m behind its two walkers' spawn;
+    growing towards them, 3 of 50 draws started within a walker's reach, episodes no robot
+    can win). The result is named ``<name>_random``, keeps the fixed start yaw, and is
+    validated (goal reachable).
 
     Examples:
         >>> from tentarl.sim.maps import load_map
@@ -218,6 +224,7 @@ def widen_regions(spec: MapSpec, size: float, *, step: float = 0.1) -> MapSpec:
         >>> g.x, g.y
         ((-10.5, -8.5), (-1.0, 1.0))
     """
+    from tentarl.sim.worlds.builder import WALKER_START_GAP
     from tentarl.sim.worlds.validate import validate_world
 
     if not (isinstance(size, (int, float)) and size > 0 and math.isfinite(size)):
@@ -225,12 +232,21 @@ def widen_regions(spec: MapSpec, size: float, *, step: float = 0.1) -> MapSpec:
     obstacles = spec.walls + spec.obstacles
     (bx0, bx1), (by0, by1) = spec.bounds
 
-    def ok(r: Region) -> bool:
+    spawns = [((g.start[0] - g.spread[0] / 2, g.start[0] + g.spread[0] / 2),
+               (g.start[1] - g.spread[1] / 2, g.start[1] + g.spread[1] / 2)) for g in spec.pedestrians]
+
+    def spawn_gaps(r: Region) -> list[float]:
+        return [rect_gap((r.x, r.y), a) for a in spawns]
+
+    def ok(r: Region, keep: list[float] | None) -> bool:
         if r.x[0] < bx0 or r.x[1] > bx1 or r.y[0] < by0 or r.y[1] > by1:
+            return False
+        if keep is not None and any(g < k - 1e-9 for g, k in zip(spawn_gaps(r), keep)):
             return False
         return all(r.distance_to(o) >= spec.clearance for o in obstacles)
 
-    def widen(reg: Region) -> Region:
+    def widen(reg: Region, *, start: bool = False) -> Region:
+        keep = [min(g, WALKER_START_GAP) for g in spawn_gaps(reg)] if start else None
         ext = [0.0, 0.0, 0.0, 0.0]  # -x, +x, -y, +y
         limit = size / 2 - (reg.x[1] - reg.x[0]) / 2
         grown = True
@@ -243,7 +259,7 @@ def widen_regions(spec: MapSpec, size: float, *, step: float = 0.1) -> MapSpec:
                 trial[k] += step
                 cand = Region(x=(round(reg.x[0] - trial[0], 4), round(reg.x[1] + trial[1], 4)),
                               y=(round(reg.y[0] - trial[2], 4), round(reg.y[1] + trial[3], 4)))
-                if ok(cand):
+                if ok(cand, keep):
                     ext, grown = trial, True
         return Region(x=(round(reg.x[0] - ext[0], 4), round(reg.x[1] + ext[1], 4)),
                       y=(round(reg.y[0] - ext[2], 4), round(reg.y[1] + ext[3], 4)))
@@ -252,7 +268,7 @@ def widen_regions(spec: MapSpec, size: float, *, step: float = 0.1) -> MapSpec:
         spec, name=f"{spec.name}_random",
         description=f"{spec.name} with start/goal regions of up to {size:g} x {size:g} m around its points. "
                     + spec.description,
-        start_regions=tuple(widen(r) for r in spec.start_regions),
+        start_regions=tuple(widen(r, start=True) for r in spec.start_regions),
         goal_regions=None if spec.goal_regions is None else tuple(widen(r) for r in spec.goal_regions))
     validate_world(out, pedestrians=False)  # the shipped maps' pedestrians are the authors'
     return out

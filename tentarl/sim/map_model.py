@@ -43,6 +43,8 @@ __all__ = [
     "MAX_PEDESTRIAN_SPEED",
     "MAX_PEDESTRIAN_SIZE",
     "MAX_GROUP_SIZE",
+    "Rect",
+    "rect_gap",
 ]
 
 #: Pedestrian route kinds (see :class:`PedestrianGroup`).
@@ -74,6 +76,24 @@ def _region_table(regions: tuple, device: torch.device) -> torch.Tensor:
     return table
 
 Vec2 = tuple[float, float]
+#: An axis-aligned rectangle ``((x0, x1), (y0, y1))`` (m).
+Rect = tuple[tuple[float, float], tuple[float, float]]
+
+
+def rect_gap(a: Rect, b: Rect) -> float:
+    """Smallest distance between two axis-aligned rectangles (0 if they meet or overlap).
+
+    Examples:
+        >>> from tentarl.sim.map_model import rect_gap
+        >>> rect_gap(((0.0, 1.0), (0.0, 1.0)), ((4.0, 5.0), (5.0, 6.0)))     # 3 m across, 4 m up
+        5.0
+        >>> rect_gap(((0.0, 2.0), (0.0, 2.0)), ((1.0, 3.0), (1.0, 3.0)))
+        0.0
+    """
+    gx = max(b[0][0] - a[0][1], a[0][0] - b[0][1], 0.0)
+    gy = max(b[1][0] - a[1][1], a[1][0] - b[1][1], 0.0)
+    return math.hypot(gx, gy)
+
 
 
 def _finite(value: Any) -> bool:

@@ -26,15 +26,10 @@ from tentarl.sim.maps import (
     MapSpec,
     PedestrianGroup,
     Region,
+    rect_gap,
 )
 
 __all__ = ["random_room"]
-
-
-def _gap(a: tuple[tuple[float, float], tuple[float, float]], b: tuple[tuple[float, float], tuple[float, float]]) -> float:
-    gx = max(b[0][0] - a[0][1], a[0][0] - b[0][1], 0.0)
-    gy = max(b[1][0] - a[1][1], a[1][0] - b[1][1], 0.0)
-    return math.hypot(gx, gy)
 
 
 def random_room(
@@ -130,7 +125,7 @@ def random_room(
             x0 = rng.uniform(bx[0] + margin, bx[1] - margin - region_size)
             y0 = rng.uniform(by[0] + margin, by[1] - margin - region_size)
             reg = Region(x=(x0, x0 + region_size), y=(y0, y0 + region_size))
-            if all(_gap((reg.x, reg.y), (r.x, r.y)) >= 1.0 for r in regions):
+            if all(rect_gap((reg.x, reg.y), (r.x, r.y)) >= 1.0 for r in regions):
                 regions.append(reg)
                 break
         else:
@@ -153,7 +148,7 @@ def random_room(
                 continue
             if any(r.distance_to(obs) < max(clearance, min_gap) for r in regions):
                 continue
-            if any(_gap(fb, o.footprint_bounds()) < min_gap for o in obstacles):
+            if any(rect_gap(fb, o.footprint_bounds()) < min_gap for o in obstacles):
                 continue
             obstacles.append(obs)
             break

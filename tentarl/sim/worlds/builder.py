@@ -32,12 +32,17 @@ from tentarl.sim.maps import (
     MapSpec,
     Obstacle,
     PedestrianGroup,
+    Rect,
     Region,
+    rect_gap,
 )
 
-__all__ = ["WorldBuilder", "Rect", "lerp"]
+__all__ = ["WorldBuilder", "Rect", "lerp", "WALKER_START_GAP"]
 
-Rect = tuple[tuple[float, float], tuple[float, float]]
+#: Least distance (m) from a pedestrian's start to every start and goal region of a generated
+#: world; `paper_random`'s widened start regions keep it from the walkers' spawn areas too
+#: (:func:`tentarl.evaluation.suites.widen_regions`).
+WALKER_START_GAP = 1.5
 #: Thickness and height of generated walls (m).
 WALL_THICKNESS, WALL_HEIGHT = 0.2, 2.0
 
@@ -51,12 +56,6 @@ def lerp(easy: float, hard: float, difficulty: float) -> float:
         2.25
     """
     return easy + (hard - easy) * difficulty
-
-
-def _gap(a: Rect, b: Rect) -> float:
-    gx = max(b[0][0] - a[0][1], a[0][0] - b[0][1], 0.0)
-    gy = max(b[1][0] - a[1][1], a[1][0] - b[1][1], 0.0)
-    return math.hypot(gx, gy)
 
 
 def _r(v: float) -> float:
@@ -154,13 +153,13 @@ class WorldBuilder:
         (xlo, xhi), (ylo, yhi) = inside or self.bounds
         if fb[0][0] < xlo or fb[0][1] > xhi or fb[1][0] < ylo or fb[1][1] > yhi:
             return False
-        if any(_gap(fb, k) < 1e-9 for k in self.keep_out):
+        if any(rect_gap(fb, k) < 1e-9 for k in self.keep_out):
             return False
         walls = [w.footprint_bounds() for w in self.walls]
         inner, outer = walls[self._outer:], walls[:self._outer]
-        if any(_gap(fb, w) < gap for w in inner) or any(_gap(fb, w) < min(gap, 0.05) for w in outer):
+        if any(rect_gap(fb, w) < gap for w in inner) or any(rect_gap(fb, w) < min(gap, 0.05) for w in outer):
             return False
-        return all(_gap(fb, o.footprint_bounds()) >= gap for o in self.obstacles)
+        return all(rect_gap(fb, o.footprint_bounds()) >= gap for o in self.obstacles)
 
     def add(self, obstacle: Obstacle) -> Obstacle:
         """Adds an obstacle without checks."""

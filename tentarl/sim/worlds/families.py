@@ -43,7 +43,7 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 from tentarl.sim.maps import MapSpec
-from tentarl.sim.worlds.builder import WorldBuilder, lerp
+from tentarl.sim.worlds.builder import WALKER_START_GAP, WorldBuilder, lerp
 
 __all__ = ["Family", "FAMILIES", "ClutterParams", "CorridorParams", "RoomsParams", "OfficeParams",
            "DeadEndParams", "CrowdParams", "MuseumParams", "PatrolParams"]
@@ -105,9 +105,9 @@ def _corner_regions(b: WorldBuilder, size: float) -> None:
             b.add_region(x, y)
 
 
-def _free_points(b: WorldBuilder, k: int, *, away: float = 1.5, margin: float = 0.6,
+def _free_points(b: WorldBuilder, k: int, *, away: float = WALKER_START_GAP, margin: float = 0.6,
                  inside=None) -> list[tuple[float, float]]:
-    """``k`` points at least 0.6 m from every obstacle and ``away`` from the regions."""
+    """``k`` points at least 0.6 m from every obstacle and ``away`` from the regions (pedestrian starts)."""
     from tentarl.sim.maps import CylinderObstacle
 
     out = []
