@@ -27,12 +27,15 @@ hydra:
 
       Usage: tentarl-eval [-m] [key=value ...] [--cfg job] [--help]
 
-        policy=<run folder | checkpoint file | pretrained:NAME | tentabot_heuristic | dwa | teb>
+        policy=<run folder | checkpoint file | pretrained:NAME | tentabot_heuristic | dwa | teb | oracle>
         maps=[m1,m2,m3,m4,m5] episodes=50 seed=0 max_steps=null output_dir=PATH plots=true
         threads=1 env.<field>=value planner.<field>=value (planner policies: planner=<policy>
-        is picked for you) suite=paper|paper_random|procedural|testing (replaces maps)
+        is picked for you) suite=NAME (a group below; replaces maps)
 
       Groups:
-      $APP_CONFIG_GROUPS
+      ${tentarl_groups:planner,suite}
+        robot=NAME (planners and the oracle; a key: a robot YAML path or one of configs/robots)
+      ${tentarl_groups:robots}
+
       Defaults (tentarl.evaluation.EvalConfig):
       $CONFIG

@@ -29,13 +29,15 @@ hydra:
 
       Groups (pick one option each; a recipe picks observation, model, ppo and curriculum;
         a protocol, e.g. protocol=worlds, then overrides ppo, curriculum and the budget):
-      $APP_CONFIG_GROUPS
+      ${tentarl_groups:curriculum,model,observation,ppo,protocol,recipe}
+
       Common overrides: total_frames=N seed=N device=cpu|cuda ppo.num_envs=N
         ppo.num_workers=N output_dir=PATH (default runs/<recipe>-<protocol or ppo set>-seed<seed>; an
         existing run folder resumes, if its settings are these but for total_frames, devices, threads
         and logging) resume=false (start over; the old run moves to previous/<UTC time>/)
-        progress=false threads=N env.<field>=value robot=NAME (a robot of configs/robots, listed
-        above as "robots", or a robot YAML path)
+        progress=false threads=N env.<field>=value robot=NAME (a key, not a group: a robot YAML path
+        or one of configs/robots, listed here)
+      ${tentarl_groups:robots}
       Sweeps: tentarl-train -m seed=0,1,2 ...   Resolved config: --cfg job
 
       Defaults of this command line (tentarl.training.TrainConfig):

@@ -86,7 +86,23 @@ def register_configs() -> None:
     cs.store(group="model", name="fc", node=ModelConfig)
     for name, (cls, _) in PLANNERS.items():
         cs.store(group="planner", name=name, node=cls)
+    from omegaconf import OmegaConf
+
+    # the --help texts list the groups of their own command (every folder of configs/ is a
+    # group on hydra's search path, so hydra's $APP_CONFIG_GROUPS lists those of all commands)
+    OmegaConf.register_new_resolver("tentarl_groups", _group_lines, replace=True)
     _registered = True
+
+
+def _group_lines(*groups: str) -> str:
+    """``"group: option, option"`` lines for ``--help`` (the OmegaConf resolver ``tentarl_groups``).
+
+    Examples:
+        >>> from tentarl.config import _group_lines
+        >>> _group_lines("ppo")
+        'ppo: fast, gpu, paper'
+    """
+    return "\n".join(f"{g}: {', '.join(group_options(g))}" for g in groups)
 
 
 def _message(err: BaseException) -> str:

@@ -210,7 +210,13 @@ def test_cfg_job_prints_the_resolved_config_and_writes_nothing(tmp_path, monkeyp
     out = yaml.safe_load(capsys.readouterr().out)
     assert out["recipe_name"] == "laser_fc" and out["ppo"]["name"] == "fast" and out["ppo"]["num_envs"] == 32
     assert train_cli(["--help"]) is None
-    assert "tentarl-train" in capsys.readouterr().out
+    text = capsys.readouterr().out.split("Defaults of this command line")[0]  # above the config dump
+    assert "tentarl-train" in text
+    # its own groups with their options, the robots as a key, and not the other commands' groups
+    lines = {ln.split(":")[0]: ln for ln in text.splitlines() if ":" in ln}
+    assert "worlds_patrol_surround" in lines["protocol"] and "tentabot_1dcnn_fc" in lines["recipe"]
+    assert "turtlebot3_reverse" in lines["robots"]
+    assert not {"map", "suite", "planner"} & set(lines)
     assert os.listdir(tmp_path) == []  # no outputs/ or .hydra/ folders
 
 

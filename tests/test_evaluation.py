@@ -243,3 +243,33 @@ def test_geodesic_shortest_path_goes_around_a_wall():
     assert lengths[0] == pytest.approx(by_hand, rel=0.03)
     assert lengths[1] == pytest.approx(3.0, rel=0.03)  # free straight line: (about) the distance
     assert lengths[1] >= 3.0
+
+
+def test_a_planner_drives_the_robot_it_is_given(tmp_path, capsys):
+    from tentarl.evaluation.config import EvalConfig
+    from tentarl.evaluation.policies import resolve_policy
+
+    source = resolve_policy("dwa", robot="turtlebot3_reverse")
+    env = source.make_env("t0s", num_envs=2, seed=0)
+    assert env.primitives.actions.shape[0] == 147 and bool((env.primitives.actions[:, 0] < 0).any())
+    actions = source.make_policy(env)(env.reset())["action"]
+    assert actions.shape[0] == 2 and int(actions.max()) < 147
+    assert resolve_policy("oracle", robot="turtlebot3_reverse").robot == "turtlebot3_reverse"
+    assert EvalConfig(policy="dwa", robot="turtlebot3_reverse").robot == "turtlebot3_reverse"
+    # a learned policy drives its checkpoint's robot; a robot that does not exist is named
+    with pytest.raises(ValueError, match="robot='turtlebot3_reverse' is for planners"):
+        EvalConfig(policy="pretrained:tentabot_fc", robot="turtlebot3_reverse")
+    with pytest.raises(CheckpointError, match="drives 'turtlebot3', not robot='stretch'"):
+        resolve_policy("pretrained:tentabot_fc", robot="stretch")
+    with pytest.raises(SystemExit) as info:
+        evaluate(["policy=dwa", "robot=r2d2", "maps=[t0s]", "episodes=1", f"output_dir={tmp_path}"])
+    assert info.value.code == 2
+    assert "robot: unknown robot 'r2d2'" in capsys.readouterr().err
+
+
+def test_eval_help_lists_its_own_groups(capsys):
+    assert evaluate(["--help"]) is None
+    groups = capsys.readouterr().out.split("Defaults")[0]  # the config dump below has keys of these names
+    lines = {ln.split(":")[0]: ln for ln in groups.splitlines() if ":" in ln}
+    assert "paper_random" in lines["suite"] and "teb" in lines["planner"] and "turtlebot3_reverse" in lines["robots"]
+    assert not {"recipe", "protocol", "ppo", "map"} & set(lines)

@@ -52,7 +52,8 @@ def run_evaluation(config: Any, *, echo: Any = print) -> dict[str, Any]:
 
     if config.threads is not None:
         torch.set_num_threads(config.threads)
-    source = resolve_policy(config.policy, planner_overrides=config.planner if config.policy in _planners() else None)
+    source = resolve_policy(config.policy, planner_overrides=config.planner if config.policy in _planners() else None,
+                            robot=config.robot)
     source.env_config = config.env_config
     source.subgoal = config.subgoal
     if config.label is not None:

@@ -60,6 +60,9 @@ class EvalConfig:
             starts, goals and walkers, the same actions up to floating-point rounding, fewer
             and larger policy calls: TEB's evaluation is then about 3x faster on the 2-core
             machine, docs/benchmarks.md). Published figures use 1 unless said otherwise.
+        robot: planners and the oracle: the robot they drive (a shipped name such as
+            ``turtlebot3_reverse``, or a robot YAML path; ``None``: ``turtlebot3``). A learned
+            policy drives the robot of its checkpoint, so ``robot=`` is refused for one.
 
     Examples:
         >>> from tentarl.evaluation.config import EvalConfig
@@ -86,6 +89,7 @@ class EvalConfig:
     subgoal: float | None = None
     families: tuple[str, ...] | None = None
     maps_at_once: int = 1
+    robot: str | None = None
 
     def __post_init__(self) -> None:
         if not self.policy:
@@ -139,6 +143,16 @@ class EvalConfig:
 
         if self.policy == ORACLE:
             check_oracle_env_config(self.env)
+        if self.robot is not None:
+            if self.policy not in PLANNERS and self.policy != ORACLE:
+                raise ValueError(f"robot={self.robot!r} is for planners ({sorted(PLANNERS)}) and {ORACLE!r}; "
+                                 f"policy={self.policy!r} drives the robot of its checkpoint")
+            from tentarl.sim.robots import load_robot_config
+
+            try:
+                load_robot_config(self.robot)  # a shipped name or a YAML path
+            except ValueError as err:
+                raise ValueError(f"robot: {err}") from None
         if self.subgoal is not None:
             if self.policy not in PLANNERS:
                 raise ValueError(f"subgoal={self.subgoal!r} is for planners ({sorted(PLANNERS)}), and policy="

@@ -150,7 +150,7 @@ def failure_gallery(
     suite = read_suite_results(run_dir)
     config = json.loads((run_dir / "config.json").read_text())
     cfg = config.get("config", config)
-    source = resolve_policy(policy or cfg["policy"])
+    source = resolve_policy(policy or cfg["policy"], robot=cfg.get("robot"))
     if cfg.get("subgoal") is not None and source.kind == "planner":
         source.subgoal = cfg["subgoal"]
     seed = int(cfg.get("seed", 0))

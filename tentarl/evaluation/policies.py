@@ -90,6 +90,8 @@ class PolicySource:
         env_config: the test conditions (:class:`tentarl.envs.EnvConfig`; ``None``: the defaults).
         subgoal: planners only: steer to a subgoal this many metres along the geodesic path
             (:class:`~tentarl.transforms.subgoal.GeodesicSubgoal`); ``None``: to the goal.
+        robot_choice: planners and the oracle: the robot to drive (a name or a robot YAML;
+            ``None``: ``turtlebot3``); a learned policy drives its checkpoint's.
     """
 
     name: str
@@ -100,12 +102,21 @@ class PolicySource:
     spec: Any = None
     env_config: Any = None
     subgoal: float | None = None
+    robot_choice: str | None = None
     _state: dict[str, Any] | None = field(default=None, repr=False)
 
     @property
     def robot(self) -> str:
-        """The robot the policy drives."""
-        return self.spec.robot if self.spec is not None else "turtlebot3"
+        """The robot the policy drives: the checkpoint's, else ``robot_choice`` or ``"turtlebot3"``.
+
+        Examples:
+            >>> from tentarl.evaluation.policies import resolve_policy
+            >>> resolve_policy("dwa").robot, resolve_policy("dwa", robot="turtlebot3_reverse").robot
+            ('turtlebot3', 'turtlebot3_reverse')
+        """
+        if self.spec is not None:
+            return self.spec.robot
+        return self.robot_choice or "turtlebot3"
 
     def make_env(self, maps: Any, *, num_envs: int, seed: int, **options: Any):
         """The env of ``num_envs`` worlds on ``maps`` for this policy (``options``: EnvConfig fields)."""
@@ -166,13 +177,15 @@ class PolicySource:
         return self.spec.make_actor(net).eval()
 
 
-def resolve_policy(spec: str, *, planner_overrides: Any = None) -> PolicySource:
+def resolve_policy(spec: str, *, planner_overrides: Any = None, robot: str | None = None) -> PolicySource:
     """Resolves a ``policy=`` string (planner name, ``pretrained:NAME``, run folder or file, or ``oracle``).
 
     Args:
         spec: the value of ``policy=``.
         planner_overrides: the planner's config dataclass, or a mapping of fields to change
             (planners only).
+        robot: planners and the oracle: the robot to drive (``None``: ``turtlebot3``). For a
+            checkpoint it must be ``None`` or the checkpoint's own robot.
 
     Raises:
         CheckpointError: for an unknown ``pretrained:`` name (listing the shipped ones), or a
@@ -193,13 +206,15 @@ def resolve_policy(spec: str, *, planner_overrides: Any = None) -> PolicySource:
     if not isinstance(spec, str) or not spec:
         raise ValueError(f"policy must be a non-empty string, got {spec!r}")
     if spec == ORACLE:
-        return PolicySource(name=ORACLE, kind="oracle")
+        return PolicySource(name=ORACLE, kind="oracle", robot_choice=robot)
     if spec in PLANNERS:
         cfg = planner_overrides
         if cfg is None or isinstance(cfg, Mapping):
             cfg = load_planner_config(spec, cfg)
-        return PolicySource(name=spec, kind="planner", planner=spec, planner_config=cfg)
+        return PolicySource(name=spec, kind="planner", planner=spec, planner_config=cfg, robot_choice=robot)
     state, file = load_eval_checkpoint(spec)
     policy_spec = PolicySpec.from_plain(state["policy_spec"], where=f"checkpoint {file!r}: policy_spec")
+    if robot is not None and robot != policy_spec.robot:
+        raise CheckpointError(f"checkpoint {file!r} drives {policy_spec.robot!r}, not robot={robot!r}")
     name = spec if spec.startswith(PRETRAINED_PREFIX) else policy_spec.recipe
     return PolicySource(name=name, kind="checkpoint", checkpoint=file, spec=policy_spec, _state=state)
