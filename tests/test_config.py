@@ -190,6 +190,15 @@ def test_protocol_worlds_patrol_surround_reverse_drives_the_reversing_turtlebot(
                         "protocol_name=worlds_patrol_surround_reverse", "robot=turtlebot3_reverse"]) == rev
 
 
+def test_a_robot_yaml_path_is_kept_absolute(tmp_path, monkeypatch):
+    (tmp_path / "mine.yaml").write_text("base: turtlebot3\nname: mine\n")
+    monkeypatch.chdir(tmp_path)
+    cfg = load_config(["recipe=tentabot_fc", "robot=mine.yaml"])
+    assert cfg.robot == str(tmp_path / "mine.yaml")
+    monkeypatch.chdir(os.path.dirname(__file__))  # the run folder's value still finds it from elsewhere
+    assert load_config(["recipe=tentabot_fc", f"robot={cfg.robot}"]) == cfg
+
+
 # ------------------------------------------------------------------------------ run folders
 def test_run_folder_is_distinct_per_ppo_set(tmp_path, monkeypatch):
     assert load_config(["recipe=laser_fc"]).run_dir == os.path.join("runs", "laser_fc-paper-seed0")

@@ -225,7 +225,8 @@ class TrainConfig:
         protocol_name: the training protocol (``configs/protocol``, e.g. ``worlds``) the run was
             composed with, if any; it names the default run folder instead of the PPO set.
         observation, model, ppo, curriculum: the recipe's parts.
-        robot: robot config name (``configs/robots``).
+        robot: robot config name (``configs/robots``) or a robot YAML path, kept absolute (so a
+            run folder resumes and its checkpoint evaluates from any working directory).
         env: the navigation env's settings (``env.<field>=value`` on the command line).
         total_frames: frames of the run (``None``: the curriculum's total).
         seed: seed of the networks, the update and the collector's worlds.
@@ -353,6 +354,8 @@ class TrainConfig:
             load_robot_config(self.robot)  # a shipped name or a YAML path
         except ValueError as err:
             raise ValueError(f"robot: {err}") from None
+        if str(self.robot).endswith((".yaml", ".yml")):
+            self.robot = os.path.abspath(self.robot)
         try:
             check_compatible(self.observation, self.model)
         except ValueError as err:
