@@ -20,12 +20,13 @@ from tentarl.evaluation.policies import resolve_policy
 from tentarl.export import export_policy
 from tentarl.training.pretrained import list_pretrained
 
-#: the seven recipes, the earlier policies kept beside their world-trained successors, and one
-#: trained with the eighth family (protocol worlds_patrol)
+#: the seven recipes, the earlier policies kept beside their world-trained successors, one
+#: trained with the eighth family (protocol worlds_patrol) and one with a costlier failure
+#: (protocol worlds_patrol_surround_caution)
 SHIPPED = ["laser_1dcnn_fc", "laser_1dcnn_fc_t0s", "laser_fc", "laser_fc_t0s", "laser_image_2dcnn_fc",
            "laser_image_2dcnn_fc_t0s", "laser_rings_2dcnn_fc", "laser_rings_2dcnn_fc_t0s", "tentabot_1dcnn_fc",
-           "tentabot_1dcnn_fc_paper_maps", "tentabot_2dcnn_fc", "tentabot_2dcnn_fc_t0s", "tentabot_fc",
-           "tentabot_fc_paper_maps", "tentabot_fc_worlds_patrol"]
+           "tentabot_1dcnn_fc_caution", "tentabot_1dcnn_fc_paper_maps", "tentabot_2dcnn_fc", "tentabot_2dcnn_fc_t0s",
+           "tentabot_fc", "tentabot_fc_paper_maps", "tentabot_fc_worlds_patrol"]
 HAS_ORT = importlib.util.find_spec("onnxruntime") is not None and importlib.util.find_spec("onnx") is not None
 
 
