@@ -41,9 +41,7 @@ def test_paper_random_widens_the_points_to_regions_around_them():
 
 
 def _spawn_gap(region, group):
-    half = (group.spread[0] / 2, group.spread[1] / 2)
-    return rect_gap((region.x, region.y), ((group.start[0] - half[0], group.start[0] + half[0]),
-                                           (group.start[1] - half[1], group.start[1] + half[1])))
+    return rect_gap((region.x, region.y), group.spawn_area)
 
 
 def test_paper_random_start_regions_keep_clear_of_the_walkers_spawn():

@@ -24,9 +24,8 @@ def backward_share(policy: str, family: str, *, worlds: int, episodes: int, max_
     from tentarl.evaluation.suites import load_suite
 
     source = resolve_policy(policy)
-    names = [m.name for m in load_suite("procedural").maps if m.name.startswith(family + "/")][::4][:worlds]
-    if not names:
-        raise ValueError(f"suite procedural has no worlds of family {family!r}")
+    part, _ = load_suite("procedural").only([family])  # an unknown family is named here
+    names = [m.name for m in part.maps][::4][:worlds]
     env = source.make_env(names, num_envs=len(names) * episodes, seed=0, max_steps=max_steps)
     actor = source.make_policy(env)
     speeds = env.base_env.primitives.actions[:, 0]

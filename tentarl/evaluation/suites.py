@@ -210,7 +210,7 @@ def widen_regions(spec: MapSpec, size: float, *, step: float = 0.1) -> MapSpec:
     the map's clearance from every wall and obstacle, up to ``size / 2`` beyond the original
     point (so a region next to a wall is narrower on that side). A start region also keeps
     :data:`~tentarl.sim.worlds.builder.WALKER_START_GAP` (1.5 m, the generated worlds' rule)
-    from every pedestrian group's spawn area (``start +- spread / 2``), or, where the authors'
+    from every pedestrian group's spawn area (``PedestrianGroup.spawn_area``), or, where the authors'
     point is nearer, comes no closer than their point: a randomised start never puts the robot
     nearer a walker than the authors did (M1's point is 1.0 m behind its two walkers' spawn;
     growing towards them, 3 of 50 draws started within a walker's reach, episodes no robot
@@ -232,8 +232,7 @@ def widen_regions(spec: MapSpec, size: float, *, step: float = 0.1) -> MapSpec:
     obstacles = spec.walls + spec.obstacles
     (bx0, bx1), (by0, by1) = spec.bounds
 
-    spawns = [((g.start[0] - g.spread[0] / 2, g.start[0] + g.spread[0] / 2),
-               (g.start[1] - g.spread[1] / 2, g.start[1] + g.spread[1] / 2)) for g in spec.pedestrians]
+    spawns = [g.spawn_area for g in spec.pedestrians]
 
     def spawn_gaps(r: Region) -> list[float]:
         return [rect_gap((r.x, r.y), a) for a in spawns]

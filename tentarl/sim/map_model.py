@@ -380,6 +380,20 @@ class PedestrianGroup:
             object.__setattr__(self, name, _at_most(value, MAX_PEDESTRIAN_SPEED, f"{what}.{name}", "m/s"))
         object.__setattr__(self, "relaxation_time", _positive(self.relaxation_time, f"{what}.relaxation_time"))
 
+    @property
+    def spawn_area(self) -> Rect:
+        """Where the group's agents are placed at a reset: ``start +- spread / 2`` on each axis.
+
+        Examples:
+            >>> from tentarl.sim.map_model import PedestrianGroup
+            >>> g = PedestrianGroup(name="g", start=(1.0, 0.0), spread=(0.5, 0.0), waypoints=((3.0, 0.0),),
+            ...                     speed_mean=0.5, speed_std=0.0)
+            >>> g.spawn_area
+            ((0.75, 1.25), (0.0, 0.0))
+        """
+        (sx, sy), (wx, wy) = self.start, self.spread
+        return ((sx - wx / 2, sx + wx / 2), (sy - wy / 2, sy + wy / 2))
+
     def route_waypoints(self) -> tuple[Vec2, ...]:
         """The waypoint list as one repeating cycle (``back_and_forth`` mirrored)."""
         if self.route == "back_and_forth" and len(self.waypoints) > 2:
