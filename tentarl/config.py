@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import importlib.resources
+import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, TypeVar
@@ -39,6 +40,8 @@ __all__ = [
     "load_yaml",
     "group_options",
     "replace",
+    "is_yaml_path",
+    "stored_path",
 ]
 
 #: torch threads per process of the CLIs (1 is fastest on a few shared cores); ``None``: torch's default
@@ -282,6 +285,39 @@ def read_yaml(path: str | Path) -> Any:
         return yaml.safe_load(path.read_text())
     except yaml.YAMLError as err:
         raise ConfigError(f"{path}: not valid YAML: {err}") from None
+
+
+#: the file suffixes that make a config value a YAML path rather than a shipped name
+YAML_SUFFIXES: tuple[str, ...] = (".yaml", ".yml")
+
+
+def is_yaml_path(value: str | os.PathLike) -> bool:
+    """Whether a config value (a map, robot, suite or env reference) names a YAML file.
+
+    A value ending in ``.yaml`` or ``.yml`` is a file path; anything else is a shipped name
+    (``m1``, ``turtlebot3``) or, for maps, a generated world's name (``corridor/17``).
+
+    Examples:
+        >>> from tentarl.config import is_yaml_path
+        >>> is_yaml_path("maps/my_room.yaml"), is_yaml_path("m1"), is_yaml_path("corridor/17")
+        (True, False, False)
+    """
+    return str(value).endswith(YAML_SUFFIXES)
+
+
+def stored_path(value: str) -> str:
+    """A config reference as a run folder keeps it: a YAML path made absolute, a name as given.
+
+    A run stores its config and resumes (or is evaluated) from whatever working directory the
+    user is in then; a relative YAML path would name another file, or none, from there.
+
+    Examples:
+        >>> import os
+        >>> from tentarl.config import stored_path
+        >>> stored_path("t2d"), stored_path("a/room.yaml") == os.path.join(os.getcwd(), "a", "room.yaml")
+        ('t2d', True)
+    """
+    return os.path.abspath(value) if is_yaml_path(value) else value
 
 
 def group_options(group: str) -> list[str]:

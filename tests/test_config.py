@@ -199,6 +199,18 @@ def test_a_robot_yaml_path_is_kept_absolute(tmp_path, monkeypatch):
     assert load_config(["recipe=tentabot_fc", f"robot={cfg.robot}"]) == cfg
 
 
+def test_a_training_map_yaml_path_is_kept_absolute(tmp_path, monkeypatch):
+    from tentarl.sim.maps import load_map, save_map
+
+    save_map(load_map("t2d"), tmp_path / "my_t2d.yaml")
+    monkeypatch.chdir(tmp_path)
+    cfg = load_config(["recipe=tentabot_fc", "protocol=worlds", "curriculum.worlds.maps=[my_t2d.yaml,t1d]"])
+    assert cfg.curriculum.worlds.maps == (str(tmp_path / "my_t2d.yaml"), "t1d")  # a shipped name stays a name
+    monkeypatch.chdir(os.path.dirname(__file__))  # the stored value still names the file from elsewhere
+    maps = ",".join(cfg.curriculum.worlds.maps)
+    assert load_config(["recipe=tentabot_fc", "protocol=worlds", f"curriculum.worlds.maps=[{maps}]"]) == cfg
+
+
 # ------------------------------------------------------------------------------ run folders
 def test_run_folder_is_distinct_per_ppo_set(tmp_path, monkeypatch):
     assert load_config(["recipe=laser_fc"]).run_dir == os.path.join("runs", "laser_fc-paper-seed0")

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from tentarl.config import load_yaml, replace
+from tentarl.config import is_yaml_path, load_yaml, replace
 
 __all__ = ["EnvConfig", "load_env_config"]
 
@@ -130,7 +130,7 @@ def load_env_config(name_or_path: str | Path = "default") -> EnvConfig:
     """
     if str(name_or_path) == "default":
         return EnvConfig()
-    if Path(name_or_path).suffix not in (".yaml", ".yml"):
+    if not is_yaml_path(name_or_path):
         from tentarl.config import ConfigError
 
         raise ConfigError(f"env config: give 'default' or a YAML file path, got {str(name_or_path)!r}")

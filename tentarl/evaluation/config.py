@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from tentarl.config import DEFAULT_THREADS, compose, to_dataclass, to_plain
+from tentarl.config import DEFAULT_THREADS, compose, is_yaml_path, to_dataclass, to_plain
 from tentarl.envs.config import EnvConfig
 
 __all__ = ["EvalConfig", "compose_eval_config", "load_eval_config", "planner_overrides"]
@@ -105,7 +105,7 @@ class EvalConfig:
         for m in maps:
             if is_world_name(m):
                 parse_world_name(m)  # unknown family, bad seed or difficulty: named here
-            elif not m.endswith((".yaml", ".yml")) and m not in known:
+            elif not is_yaml_path(m) and m not in known:
                 raise ValueError(f"maps: unknown map {m!r}; known: {known}")
         if self.suite is not None:
             from tentarl.evaluation.suites import load_suite

@@ -50,6 +50,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from tentarl.config import is_yaml_path
 from tentarl.files import atomic_write_text
 from tentarl.sim.maps import MapSpec, Region, rect_gap
 
@@ -303,7 +304,7 @@ def load_suite(source: str | Path | Mapping[str, Any]) -> Suite:
         src = f"suite {stem!r}"
     else:
         text = str(source)
-        path = Path(text) if text.endswith((".yaml", ".yml")) else suite_path(text)
+        path = Path(text) if is_yaml_path(text) else suite_path(text)
         if not path.is_file():
             raise ValueError(f"suite file {text!r}: no such file")
         cfg = load_yaml(SuiteConfig, path)

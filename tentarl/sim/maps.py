@@ -30,6 +30,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from tentarl.config import is_yaml_path
 from tentarl.sim import map_model
 from tentarl.sim.map_model import *  # noqa: F403 - the map model is re-exported here
 from tentarl.sim.map_model import BoxObstacle, CylinderObstacle, MapSpec, Obstacle, PedestrianGroup, Region, _interval, _vec
@@ -271,11 +272,11 @@ def load_map(name_or_path: str | Path) -> MapSpec:
     if not isinstance(name_or_path, (str, Path)):
         raise ValueError(f"map: expected a name, a YAML path or a world name 'family/seed', got {name_or_path!r}")
     text = str(name_or_path)
-    if isinstance(name_or_path, str) and "/" in text and not text.endswith((".yaml", ".yml")):
+    if isinstance(name_or_path, str) and "/" in text and not is_yaml_path(text):
         from tentarl.sim.worlds import resolve_world  # generated worlds (imported only when asked for)
 
         return resolve_world(text)
-    if isinstance(name_or_path, Path) or text.endswith((".yaml", ".yml")):
+    if isinstance(name_or_path, Path) or is_yaml_path(text):
         path = Path(name_or_path)
         if not path.is_file():
             raise ValueError(f"map file {str(path)!r}: no such file")

@@ -33,6 +33,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from tentarl.config import is_yaml_path
 from tentarl.primitives import ROBOT_PRESETS, RobotPreset
 from tentarl.sensors.depth import DepthCameraConfig
 from tentarl.sensors.lidar import LidarConfig
@@ -194,7 +195,7 @@ def _robot_path(name_or_path: str | Path) -> Path:
     from tentarl.config import ConfigError
 
     path = Path(name_or_path)
-    if path.suffix not in (".yaml", ".yml"):
+    if not is_yaml_path(path):
         path = config_dir("robots") / f"{name_or_path}.yaml"
         if not path.is_file():
             known = sorted(p.stem for p in config_dir("robots").glob("*.yaml"))

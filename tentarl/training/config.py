@@ -13,7 +13,7 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from tentarl.config import DEFAULT_THREADS, compose, group_options, to_dataclass, to_plain
+from tentarl.config import DEFAULT_THREADS, compose, group_options, stored_path, to_dataclass, to_plain
 from tentarl.envs.config import EnvConfig
 from tentarl.models import ModelConfig
 from tentarl.training.curriculum import WorldCurriculumConfig
@@ -354,8 +354,7 @@ class TrainConfig:
             load_robot_config(self.robot)  # a shipped name or a YAML path
         except ValueError as err:
             raise ValueError(f"robot: {err}") from None
-        if str(self.robot).endswith((".yaml", ".yml")):
-            self.robot = os.path.abspath(self.robot)
+        self.robot = stored_path(self.robot)
         try:
             check_compatible(self.observation, self.model)
         except ValueError as err:

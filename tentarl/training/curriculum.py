@@ -35,6 +35,8 @@ from typing import TYPE_CHECKING, Any
 
 import torch
 
+from tentarl.config import stored_path
+
 if TYPE_CHECKING:  # the config module imports this one (WorldCurriculumConfig)
     from tentarl.training.config import CurriculumConfig
 
@@ -282,6 +284,7 @@ class WorldCurriculumConfig:
                     load_map(m)
                 except ValueError as e:
                     raise ValueError(f"curriculum.worlds.maps[{i}]: {e}") from None
+            self.maps = tuple(stored_path(m) for m in self.maps)  # the run resumes from any directory
         if self.weights is not None:
             self.weights = tuple(float(w) for w in self.weights)
             if len(self.weights) != len(self.families) + len(self.maps) or any(not (w >= 0 and math.isfinite(w)) for w in self.weights) \

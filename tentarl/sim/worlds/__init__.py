@@ -40,6 +40,7 @@ import random
 import re
 from typing import Any, NamedTuple
 
+from tentarl.config import is_yaml_path
 from tentarl.sim.maps import MapSpec
 from tentarl.sim.worlds.families import FAMILIES, Family
 
@@ -80,7 +81,7 @@ def is_world_name(name: Any) -> bool:
         >>> is_world_name("corridor/3"), is_world_name("maps/m1.yaml"), is_world_name("m1")
         (True, False, False)
     """
-    return isinstance(name, str) and not name.endswith((".yaml", ".yml")) and _NAME.match(name) is not None
+    return isinstance(name, str) and not is_yaml_path(name) and _NAME.match(name) is not None
 
 
 def parse_world_name(name: str) -> WorldName:
