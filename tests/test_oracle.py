@@ -12,10 +12,19 @@ import torch
 from tentarl.envs import make_env
 from tentarl.evaluation import evaluate_maps, resolve_policy
 from tentarl.evaluation.cli import evaluate
-from tentarl.evaluation.oracle import OracleRobot, SpaceTimeReach, grow, oracle_episodes, step_half_widths
+from tentarl.evaluation.oracle import (
+    OracleRobot,
+    SpaceTimeReach,
+    UnicycleReach,
+    grow,
+    heading_kernels,
+    oracle_episodes,
+    step_half_widths,
+)
 from tentarl.sim.maps import map_from_dict
 
 ROBOT = OracleRobot(speed=0.5, dt=0.15, clearance=0.2, pedestrian_clearance=0.2, goal_tolerance=0.25)
+UNICYCLE = OracleRobot(speed=0.5, dt=0.15, clearance=0.2, pedestrian_clearance=0.2, goal_tolerance=0.25, turn_rate=2.0)
 
 
 def _room():
@@ -106,6 +115,98 @@ def test_growing_only_the_box_around_the_reachable_cells_is_growing_the_whole_gr
     assert int(reach.arrival[0]) > 0 and int(reach.emptied[1]) > 0 and int(reach.arrival[2]) > 0
 
 
+def test_heading_kernels_hold_every_move_of_the_cone_and_nothing_behind():
+    gen = torch.Generator().manual_seed(0)
+    for k in (2, 4):
+        robot = OracleRobot(speed=0.5, dt=0.15, clearance=0.2, pedestrian_clearance=0.2, goal_tolerance=0.25,
+                            cells_per_step=k, turn_rate=2.0)
+        kernels = heading_kernels(robot).flip(2, 3)[:, 0]  # [H, 2m+1, 2m+1], indexed by the reached cell's offset
+        m = k + 1
+        for b in range(robot.heading_bins):
+            heading = b * robot.heading_step
+            # random moves of the cone from random points of cell (0, 0), in cell units
+            p = torch.rand(20000, 2, generator=gen) - 0.5
+            phi = heading + (torch.rand(20000, generator=gen) * 2 - 1) * robot.half_cone
+            r = torch.rand(20000, generator=gen) * k
+            q = p + torch.stack([r * torch.cos(phi), r * torch.sin(phi)], -1)
+            cell = torch.floor(q + 0.5).long()
+            assert bool(kernels[b, cell[:, 0] + m, cell[:, 1] + m].all()), (k, b)  # every move lands in the kernel
+            # no cell whose every point lies behind the heading (the zero move keeps a point in its cell)
+            i, j = torch.meshgrid(torch.arange(-m, m + 1), torch.arange(-m, m + 1), indexing="ij")
+            ahead = i * math.cos(heading) + j * math.sin(heading)
+            behind = ahead < -math.sqrt(2) + 1e-6  # its square and cell (0, 0)'s touch only behind the heading
+            assert not bool(kernels[b][behind].any()), (k, b)
+            # the cell just behind along -x: reached exactly when some direction of the cone has a -x part
+            cone = heading + torch.linspace(-robot.half_cone, robot.half_cone, 1001, dtype=torch.float64)
+            assert int(kernels[b][(i == -1) & (j == 0)].sum()) == int(bool((torch.cos(cone) < -1e-9).any())), (k, b)
+        # never more than the any-direction robot's step
+        half = step_half_widths(k)
+        any_step = torch.zeros(2 * m + 1, 2 * m + 1, dtype=torch.bool)
+        for jj, w in enumerate(half):
+            any_step[m - w:m + w + 1, m - jj] = any_step[m - w:m + w + 1, m + jj] = True
+        assert not bool((kernels.bool() & ~any_step).any()), k
+    with pytest.raises(ValueError, match="arc_pieces must be an odd int >= 1, got 4"):
+        heading_kernels(UNICYCLE, arc_pieces=4)
+
+
+def test_the_unicycle_facing_the_goal_arrives_as_the_robot_driving_straight():
+    room = _room()
+    starts, goals = torch.tensor([[1.0, 2.0]] * 2), torch.tensor([[5.0, 2.0]] * 2)
+    reach = UnicycleReach(room, starts, goals, headings=torch.tensor([0.0, math.pi]), robot=UNICYCLE)
+    relaxed = SpaceTimeReach(room, starts, goals, robot=ROBOT)
+    none, inactive = torch.zeros(2, 0, 2), torch.zeros(2, 0, dtype=torch.bool)
+    for _ in range(100):
+        reach.advance(none, inactive)
+        relaxed.advance(none, inactive)
+    straight = math.ceil((4.0 - 0.25) / (0.5 * 0.15))  # 50 actions at full speed
+    facing, away = reach.arrival.tolist()
+    assert facing == straight  # along a grid axis the cells gain nothing on the robot
+    assert away >= straight + 5  # turning round costs it at least 5 actions (the robot: 10.5 at 2 rad/s)
+    assert int(relaxed.arrival[0]) < facing  # the any-direction robot's rounding makes it faster
+    with pytest.raises(ValueError, match=r"headings must be \[2\], got \(1,\)"):
+        UnicycleReach(room, starts, goals, headings=torch.zeros(1), robot=UNICYCLE)
+    with pytest.raises(ValueError, match="UnicycleReach needs a robot with a turn_rate"):
+        UnicycleReach(room, starts, goals, headings=torch.zeros(2), robot=ROBOT)
+
+
+def _niche_corridor():
+    """A 1 m corridor (y 1.5-2.5) along x 0-6 with a 0.8 m niche in its south wall at x 0.6-1.4."""
+    def wall(name, x0, x1, y0, y1):
+        return {"name": name, "center": [(x0 + x1) / 2, (y0 + y1) / 2], "size": [x1 - x0, y1 - y0, 1]}
+
+    return map_from_dict({
+        "name": "niche", "bounds": [[-0.2, 6.2], [0.3, 2.7]],
+        "start_regions": [{"x": [2.4, 2.4], "y": [2, 2]}], "goal_regions": [{"x": [5.5, 5.5], "y": [2, 2]}],
+        "walls": [wall("north", -0.2, 6.2, 2.5, 2.7), wall("west", -0.2, 0.0, 0.3, 2.7),
+                  wall("east", 6.0, 6.2, 0.3, 2.7), wall("south_a", -0.2, 0.6, 1.3, 1.5),
+                  wall("south_b", 1.4, 6.2, 1.3, 1.5), wall("niche_w", 0.4, 0.6, 0.3, 1.5),
+                  wall("niche_e", 1.4, 1.6, 0.3, 1.5), wall("niche_s", 0.4, 1.6, 0.3, 0.5)],
+        "obstacles": [], "pedestrians": [], "pedestrian_size": [0.6, 0.6, 1.7],
+    })
+
+
+def test_a_walker_met_head_on_is_escaped_backwards_only_by_the_any_direction_robot():
+    """A walker fills the corridor and walks at the robot; the niche 1.3 m behind it is the only
+    way out. The any-direction robot backs into it; the unicycle makes it facing the niche, and
+    facing the walker it is caught while it turns round. At every step the unicycle's cells lie
+    inside the any-direction robot's."""
+    spec = _niche_corridor()
+    starts, goals = torch.tensor([[2.4, 2.0]] * 2), torch.tensor([[5.5, 2.0]] * 2)
+    relaxed = SpaceTimeReach(spec, starts, goals, robot=ROBOT)
+    reach = UnicycleReach(spec, starts, goals, headings=torch.tensor([0.0, math.pi]), robot=UNICYCLE)
+    active = torch.ones(2, 1, dtype=torch.bool)
+    for t in range(120):
+        walker = torch.tensor([[[4.2 - 1.0 * 0.15 * (t + 1), 2.0]]]).expand(2, -1, -1)  # 1 m/s towards the robot
+        relaxed.advance(walker, active)
+        reach.advance(walker, active)
+        live = relaxed.undecided  # a decided episode's cells are dropped
+        assert not bool((reach.reach[live] & ~relaxed.reach[live]).any()), t
+    assert (relaxed.arrival > 0).all() and (relaxed.emptied == -1).all()
+    facing_walker, facing_niche = reach.arrival.tolist()
+    assert facing_walker == -1 and int(reach.emptied[0]) > 0
+    assert facing_niche > int(relaxed.arrival[1])
+
+
 def test_every_episode_dwa_wins_the_oracle_wins_no_later():
     """The oracle meets the starts, goals and walkers of the evaluation, and bounds it from above."""
     map_name = "corridor/1000001@0.25"
@@ -136,3 +237,17 @@ def test_tentarl_eval_runs_the_oracle_and_refuses_reacting_walkers(tmp_path, cap
         evaluate(["policy=oracle", "maps=[t0d]", "env.pedestrians_react_to_robot=true"])
     assert info.value.code == 2
     assert "env.pedestrians_react_to_robot=true" in capsys.readouterr().err
+
+
+def test_tentarl_eval_runs_the_unicycle_oracle_and_refuses_a_reversing_robot(tmp_path, capsys):
+    args = ["maps=[t0d]", "episodes=2", "max_steps=200", "plots=false"]
+    evaluate(["policy=oracle", *args, f"output_dir={tmp_path / 'any'}"])
+    evaluate(["policy=oracle_unicycle", *args, f"output_dir={tmp_path / 'unicycle'}"])
+    relaxed, unicycle = (json.loads((tmp_path / d / "results.json").read_text())["rows"][0] for d in ("any", "unicycle"))
+    assert unicycle["policy"] == "oracle_unicycle" and unicycle["success_rate"] == 1.0
+    assert unicycle["time_to_goal"] >= relaxed["time_to_goal"]  # the same episodes, a tighter robot
+    with pytest.raises(SystemExit) as info:
+        evaluate(["policy=oracle_unicycle", "robot=turtlebot3_reverse", *args])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert "robot='turtlebot3_reverse'" in err and "drives forward only" in err and "v = -0.235" in err

@@ -29,7 +29,8 @@ class EvalConfig:
     Args:
         policy: a checkpoint (run folder or file), ``pretrained:NAME``, a planner name, or
             ``oracle`` (an upper bound on success from the walkers' known future,
-            :mod:`tentarl.evaluation.oracle`; non-reacting walkers only).
+            :mod:`tentarl.evaluation.oracle`; non-reacting walkers only) or ``oracle_unicycle``
+            (a tighter one that keeps the robot's heading: forward only, at its top turn rate).
         maps: map names, YAML paths or generated world names (``corridor/17@0.8``).
         suite: a test suite that replaces ``maps`` (:mod:`tentarl.evaluation.suites`): on the
             command line the config group ``suite=paper|paper_random|procedural|testing``
@@ -139,20 +140,27 @@ class EvalConfig:
             raise ValueError(f"label must be a non-empty string or null, got {self.label!r}")
         from tentarl.planners import PLANNERS
 
-        from tentarl.evaluation.oracle import ORACLE, check_oracle_env_config
+        from tentarl.evaluation.oracle import ORACLE_UNICYCLE, ORACLES, check_forward_only, check_oracle_env_config
 
-        if self.policy == ORACLE:
+        if self.policy in ORACLES:
             check_oracle_env_config(self.env)
         if self.robot is not None:
-            if self.policy not in PLANNERS and self.policy != ORACLE:
-                raise ValueError(f"robot={self.robot!r} is for planners ({sorted(PLANNERS)}) and {ORACLE!r}; "
+            if self.policy not in PLANNERS and self.policy not in ORACLES:
+                raise ValueError(f"robot={self.robot!r} is for planners ({sorted(PLANNERS)}) and oracles ({sorted(ORACLES)}); "
                                  f"policy={self.policy!r} drives the robot of its checkpoint")
             from tentarl.sim.robots import load_robot_config
 
             try:
-                load_robot_config(self.robot)  # a shipped name or a YAML path
+                robot = load_robot_config(self.robot)  # a shipped name or a YAML path
             except ValueError as err:
                 raise ValueError(f"robot: {err}") from None
+            if self.policy == ORACLE_UNICYCLE:
+                from tentarl.primitives import ROBOT_PRESETS
+
+                try:
+                    check_forward_only(ROBOT_PRESETS[robot.preset].primitives.v_min)
+                except ValueError as err:
+                    raise ValueError(f"robot={self.robot!r}: {err}") from None
         if self.subgoal is not None:
             if self.policy not in PLANNERS:
                 raise ValueError(f"subgoal={self.subgoal!r} is for planners ({sorted(PLANNERS)}), and policy="

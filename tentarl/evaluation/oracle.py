@@ -31,6 +31,19 @@ reachable set. The bound is loose where the real robot's kinematics bind (a forw
 met head-on by a walker in a corridor, turning in a narrow passage), and the oracle's time to
 the goal is a lower bound of any policy's.
 
+A tighter bound keeps the robot's heading (``policy=oracle_unicycle``, :class:`UnicycleReach`):
+the reachable set is one grid per heading bin (16 of 22.5 degrees). In one action the relaxed
+robot moves at most ``speed * dt`` in a direction within half a bin plus one action's turn
+(``turn_rate * dt``: 0.3 rad for the Turtlebot3) of its bin's heading, never backwards, and ends
+in any bin that turn can reach (:func:`heading_kernels`). It may still stop, turn in place and
+skip the acceleration limits, and the same rounding of sets of positions applies: a cell is
+reached from any point of the one before, so over many actions the set can gain up to a cell
+per action beyond the moves, sideways too (2 cm per action at the default 4 cells, about
+0.12 m/s), and a heading bin per action (0.39 rad against the robot's 0.3). So it, too, wins
+every episode the robot can; what it does not allow is stepping straight back from a walker
+met head-on, or turning round faster than about 8 actions (1.2 s). A robot whose action table
+reverses is refused by it (use ``policy=oracle``).
+
 Run it as a policy: ``tentarl-eval policy=oracle suite=procedural max_steps=800`` writes the same
 files as any policy (``families.md``, ``suite.json``), which ``compare`` puts beside the
 policies'. Walkers that react to the robot (``env.pedestrians_react_to_robot=true``) make the
@@ -55,11 +68,31 @@ from torchrl.envs.utils import step_mdp
 
 from tentarl.evaluation.metrics import EpisodeLog
 
-__all__ = ["ORACLE", "OracleRobot", "SpaceTimeReach", "check_oracle_env_config", "grow", "oracle_episodes",
-           "step_half_widths"]
+__all__ = ["ORACLE", "ORACLES", "ORACLE_UNICYCLE", "OracleRobot", "SpaceTimeReach", "UnicycleReach",
+           "check_forward_only", "check_oracle_env_config", "grow", "heading_kernels", "oracle_episodes", "step_half_widths"]
 
-#: the ``policy=`` name of the oracle
+#: the ``policy=`` name of the oracle (the relaxed robot moves in any direction)
 ORACLE = "oracle"
+#: the ``policy=`` name of the oracle that keeps the robot's heading (forward only, bounded turn rate)
+ORACLE_UNICYCLE = "oracle_unicycle"
+#: every ``policy=`` name of an oracle, with the kinematics :meth:`OracleRobot.of_env` gives it
+ORACLES = {ORACLE: "any", ORACLE_UNICYCLE: "unicycle"}
+
+
+def check_forward_only(slowest: float) -> None:
+    """Refuses ``policy=oracle_unicycle`` for a robot whose slowest linear velocity is negative.
+
+    Examples:
+        >>> from tentarl.evaluation.oracle import check_forward_only
+        >>> check_forward_only(0.01)
+        >>> check_forward_only(-0.235)
+        Traceback (most recent call last):
+        ...
+        ValueError: policy='oracle_unicycle' bounds a robot that drives forward only, but this robot reverses (v = -0.235 m/s in its action table); use policy='oracle'
+    """
+    if slowest < 0:
+        raise ValueError(f"policy={ORACLE_UNICYCLE!r} bounds a robot that drives forward only, but this robot reverses "
+                         f"(v = {slowest:g} m/s in its action table); use policy={ORACLE!r}")
 
 
 def check_oracle_env_config(config: Any) -> None:
@@ -96,6 +129,10 @@ class OracleRobot:
             half-width is added per map).
         goal_tolerance: the goal is reached within this distance (m).
         cells_per_step: grid cells travelled per action at ``speed`` (sets the resolution).
+        turn_rate: ``None``: it moves in any direction (:class:`SpaceTimeReach`); a number (rad/s):
+            it moves forward along its heading and turns at most this fast
+            (:class:`UnicycleReach`).
+        heading_bins: heading bins of :class:`UnicycleReach` (unused without ``turn_rate``).
 
     Examples:
         >>> from tentarl.evaluation.oracle import OracleRobot
@@ -110,6 +147,8 @@ class OracleRobot:
     pedestrian_clearance: float
     goal_tolerance: float
     cells_per_step: int = 4
+    turn_rate: float | None = None
+    heading_bins: int = 16
 
     def __post_init__(self) -> None:
         for name in ("speed", "dt", "goal_tolerance"):
@@ -122,31 +161,70 @@ class OracleRobot:
                 raise ValueError(f"OracleRobot.{name} must be a finite number >= 0, got {v!r}")
         if isinstance(self.cells_per_step, bool) or not isinstance(self.cells_per_step, int) or self.cells_per_step < 1:
             raise ValueError(f"OracleRobot.cells_per_step must be an int >= 1, got {self.cells_per_step!r}")
+        if self.turn_rate is not None and not (isinstance(self.turn_rate, (int, float)) and math.isfinite(self.turn_rate)
+                                               and self.turn_rate >= 0):
+            raise ValueError(f"OracleRobot.turn_rate must be a finite number >= 0 or None, got {self.turn_rate!r}")
+        if isinstance(self.heading_bins, bool) or not isinstance(self.heading_bins, int) or self.heading_bins < 4:
+            raise ValueError(f"OracleRobot.heading_bins must be an int >= 4, got {self.heading_bins!r}")
+        if self.turn_rate is not None and self.half_cone >= math.pi / 2:
+            raise ValueError(f"OracleRobot: half a heading bin plus one action's turn ({self.half_cone:.3f} rad) must be "
+                             f"< pi/2; use more heading_bins ({self.heading_bins}) or a shorter dt ({self.dt})")
 
     @property
     def resolution(self) -> float:
         """Grid cell size (m): one action's travel is ``cells_per_step`` cells."""
         return self.speed * self.dt / self.cells_per_step
 
+    @property
+    def heading_step(self) -> float:
+        """Width of a heading bin (rad)."""
+        return 2 * math.pi / self.heading_bins
+
+    @property
+    def half_cone(self) -> float:
+        """Half the angle of the directions one action can move in from a heading bin (rad):
+        half a bin plus the most it turns in one action."""
+        return self.heading_step / 2 + (self.turn_rate or 0.0) * self.dt
+
+    @property
+    def turn_bins(self) -> int:
+        """How many heading bins one action's turn can cross, each way."""
+        return int(math.ceil((self.turn_rate or 0.0) * self.dt / self.heading_step - 1e-9))
+
     @classmethod
-    def of_env(cls, env: Any, *, slack: float = 0.05, cells_per_step: int = 4) -> OracleRobot:
+    def of_env(cls, env: Any, *, slack: float = 0.05, cells_per_step: int = 4, kinematics: str = "any") -> OracleRobot:
         """The relaxed version of ``env``'s robot: its top speed, action duration, failure distance
-        less ``slack`` and goal tolerance.
+        less ``slack`` and goal tolerance; with ``kinematics="unicycle"`` also its top turn rate
+        (the action table's largest ``|w|``).
+
+        Raises:
+            ValueError: ``kinematics`` neither ``"any"`` nor ``"unicycle"``; ``"unicycle"`` for a
+                robot whose action table drives backwards (named).
 
         Examples:
             >>> from tentarl.envs import make_env
             >>> from tentarl.evaluation.oracle import OracleRobot
             >>> r = OracleRobot.of_env(make_env(map="t0s", num_envs=1, use_depth_camera=False))
-            >>> round(r.speed, 3), r.dt, round(r.clearance, 3), r.goal_tolerance
-            (0.5, 0.15, 0.2, 0.25)
+            >>> round(r.speed, 3), r.dt, round(r.clearance, 3), r.goal_tolerance, r.turn_rate
+            (0.5, 0.15, 0.2, 0.25, None)
+            >>> OracleRobot.of_env(make_env(map="t0s", num_envs=1, use_depth_camera=False), kinematics="unicycle").turn_rate
+            2.0
         """
+        if kinematics not in ("any", "unicycle"):
+            raise ValueError(f"kinematics must be 'any' or 'unicycle', got {kinematics!r}")
         base = getattr(env, "base_env", env)
         cfg = base.config
         near = float(cfg.failure_distance) - float(slack)
         if near < 0:
             raise ValueError(f"slack ({slack!r}) exceeds env.failure_distance ({cfg.failure_distance!r})")
-        return cls(speed=float(base.primitives.actions[:, 0].abs().max()), dt=float(cfg.action_duration), clearance=near,
-                   pedestrian_clearance=near, goal_tolerance=float(cfg.goal_tolerance), cells_per_step=cells_per_step)
+        actions = base.primitives.actions
+        turn_rate = None
+        if kinematics == "unicycle":
+            check_forward_only(float(actions[:, 0].min()))
+            turn_rate = float(actions[:, 1].abs().max())
+        return cls(speed=float(actions[:, 0].abs().max()), dt=float(cfg.action_duration), clearance=near,
+                   pedestrian_clearance=near, goal_tolerance=float(cfg.goal_tolerance), cells_per_step=cells_per_step,
+                   turn_rate=turn_rate)
 
 
 def step_half_widths(cells_per_step: int) -> list[int]:
@@ -193,6 +271,61 @@ def grow(cells: torch.Tensor, half_widths: list[int]) -> torch.Tensor:
         if j == last or w > half_widths[j + 1]:  # a corner of the shape's outline
             out |= _shift_or(_shift_or(cells, w, 1), j, 2)
     return out
+
+
+def heading_kernels(robot: OracleRobot, *, arc_pieces: int = 255) -> torch.Tensor:
+    """``[H, 1, k, k]`` the cells one action can reach from each heading bin, as conv2d weights.
+
+    Entry ``[b, 0, m + di, m + dj]`` is 1 when a move from some point of cell ``(0, 0)`` to some
+    point of cell ``(-di, -dj)`` lies in the sector of bin ``b``: directions within
+    :attr:`OracleRobot.half_cone` of its heading ``b * 2 pi / H``, lengths up to
+    ``cells_per_step`` cells (flipped, because ``conv2d`` correlates: an output cell gathers from
+    the cells it can be reached from). The moves between two half-open cells ``(i, j)`` apart
+    form the open square ``(i - 1, i + 1) x (j - 1, j + 1)`` (in cells); it is tested against a
+    convex polygon around the sector (its arc replaced by ``arc_pieces`` tangents, an odd number,
+    so that a heading along a grid axis touches the arc there) with the separating-axis test,
+    and a square that only touches it, or overlaps it by less than the polygon's overshoot of
+    the arc (about ``4e-6`` cells, under a micrometre), is not reached. So the cells behind the
+    robot, which only the zero move touches, are left out (standing still keeps a point in its
+    cell), and so are the cells just beyond one action's reach along an axis.
+
+    Examples:
+        >>> from tentarl.evaluation.oracle import OracleRobot, heading_kernels
+        >>> robot = OracleRobot(speed=0.5, dt=0.15, clearance=0.2, pedestrian_clearance=0.2, goal_tolerance=0.25,
+        ...                     cells_per_step=2, turn_rate=2.0)
+        >>> k = heading_kernels(robot)
+        >>> k.shape, int(k[0, 0, 2, 3])   # bin 0 looks along +x: cell (+1, 0) is reached, its weight sits at (-1, 0)
+        (torch.Size([16, 1, 7, 7]), 1)
+        >>> int(k[0, 0, 4, 3]), int(k[0, 0, 0, 3])   # cell (-1, 0) behind it is not, nor (+3, 0), 2 cells on
+        (0, 0)
+    """
+    if robot.turn_rate is None:
+        raise ValueError("heading_kernels needs a robot with a turn_rate (OracleRobot(turn_rate=...))")
+    if isinstance(arc_pieces, bool) or not isinstance(arc_pieces, int) or arc_pieces < 1 or arc_pieces % 2 == 0:
+        raise ValueError(f"arc_pieces must be an odd int >= 1, got {arc_pieces!r}")
+    length, half, n = float(robot.cells_per_step), robot.half_cone, arc_pieces
+    m = robot.cells_per_step + 1
+    centres = torch.arange(robot.heading_bins, dtype=torch.float64) * robot.heading_step
+    # the polygon: the origin, then the tangents' corners along the arc (radius L / cos(piece / 2))
+    angles = centres[:, None] + torch.linspace(-half, half, n + 1, dtype=torch.float64)[None]  # [H, n+1]
+    radius = length / math.cos(half / n)
+    corners = torch.stack([radius * torch.cos(angles), radius * torch.sin(angles)], -1)
+    poly = torch.cat([torch.zeros(robot.heading_bins, 1, 2, dtype=torch.float64), corners], 1)  # [H, V, 2]
+    edges = poly.roll(-1, dims=1) - poly
+    normals = torch.stack([-edges[..., 1], edges[..., 0]], -1)
+    square_axes = torch.eye(2, dtype=torch.float64).expand(robot.heading_bins, 2, 2)
+    axes = torch.cat([normals, square_axes], 1)  # [H, A, 2]
+    proj = axes @ poly.transpose(1, 2)  # [H, A, V]
+    pmin, pmax = proj.min(-1).values, proj.max(-1).values  # [H, A]
+    r = torch.arange(-m, m + 1, dtype=torch.float64)
+    offsets = torch.stack(torch.meshgrid(r, r, indexing="ij"), -1).reshape(-1, 2)  # [O, 2]
+    centre = torch.einsum("hac,oc->hoa", axes, offsets)  # [H, O, A]
+    extent = axes.abs().sum(-1)[:, None, :]  # the open square's half-width along each axis
+    touch = radius - length + 1e-9  # the polygon's overshoot: within it a square only touches the sector
+    separated = (centre + extent <= pmin[:, None] + touch) | (centre - extent >= pmax[:, None] - touch)
+    reached = ~separated.any(-1)  # [H, O]: no axis separates the polygon from the open square
+    side = 2 * m + 1
+    return reached.reshape(-1, side, side).flip(1, 2).to(torch.float32)[:, None]
 
 
 class SpaceTimeReach:
@@ -340,8 +473,87 @@ class SpaceTimeReach:
                 max(y0 + int(cols.min()) - m, 0), min(y0 + int(cols.max()) + m + 1, self.shape[1]))
 
 
+class UnicycleReach(SpaceTimeReach):
+    """The cells and headings a relaxed forward-only robot could occupy (see the module docstring).
+
+    The same as :class:`SpaceTimeReach` (walls, walkers, goal, the window), with the reachable
+    set ``[N, H, nx, ny]`` over :attr:`OracleRobot.heading_bins` heading bins: one action grows
+    each bin's cells by :func:`heading_kernels` (forward, within the bin's cone) and spreads them
+    to the bins one action's turn can reach. :attr:`reach` is ``[N, nx, ny]`` (any heading), so
+    code that reads the cells reads either class.
+
+    Args:
+        spec, starts, goals: as :class:`SpaceTimeReach`.
+        headings: ``[N]`` start headings (rad, the robot's yaw).
+        robot: the relaxed robot; it needs a ``turn_rate``.
+
+    Examples:
+        >>> import torch
+        >>> from tentarl.evaluation.oracle import OracleRobot, UnicycleReach
+        >>> from tentarl.sim.maps import load_map
+        >>> robot = OracleRobot(speed=0.5, dt=0.15, clearance=0.2, pedestrian_clearance=0.2, goal_tolerance=0.25,
+        ...                     turn_rate=2.0)
+        >>> start, goal = torch.tensor([[-2.5, -1.5]]), torch.tensor([[-1.5, -1.5]])
+        >>> ahead = UnicycleReach(load_map("t0s"), start, goal, headings=torch.tensor([0.0]), robot=robot)
+        >>> behind = UnicycleReach(load_map("t0s"), start, goal, headings=torch.tensor([3.1416]), robot=robot)
+        >>> for _ in range(30):   # no walkers
+        ...     for r in (ahead, behind):
+        ...         r.advance(torch.zeros(1, 0, 2), torch.zeros(1, 0, dtype=torch.bool))
+        >>> ahead.arrival.tolist(), behind.arrival.tolist()   # 0.75 m: 10 actions at top speed, as the robot
+        ([10], [15])
+    """
+
+    def __init__(self, spec: Any, starts: torch.Tensor, goals: torch.Tensor, *, headings: torch.Tensor,
+                 robot: OracleRobot) -> None:
+        if robot.turn_rate is None:
+            raise ValueError("UnicycleReach needs a robot with a turn_rate (OracleRobot.of_env(env, kinematics='unicycle'))")
+        super().__init__(spec, starts, goals, robot=robot)
+        headings = torch.as_tensor(headings, dtype=torch.float64).reshape(-1)
+        n = self.reach.shape[0]
+        if headings.shape[0] != n:
+            raise ValueError(f"headings must be [{n}], got {tuple(headings.shape)}")
+        bins = torch.round(headings / robot.heading_step).long() % robot.heading_bins
+        self.headed = torch.zeros(n, robot.heading_bins, *self.shape, dtype=torch.bool)
+        self.headed[torch.arange(n), bins] = self.reach
+        self._kernels = heading_kernels(robot)
+        self._half_widths = [robot.cells_per_step + 1]  # the window's margin: the kernels' reach
+
+    def advance(self, walkers: torch.Tensor, active: torch.Tensor, *, window: bool = True) -> None:
+        """One action, as :meth:`SpaceTimeReach.advance`, over the heading bins."""
+        n = self.headed.shape[0]
+        if walkers.ndim != 3 or walkers.shape[0] != n or walkers.shape[-1] != 2 or active.shape != walkers.shape[:2]:
+            raise ValueError(f"walkers must be [{n}, P, 2] with active [{n}, P], got {tuple(walkers.shape)} "
+                             f"and {tuple(active.shape)}")
+        self.steps += 1
+        undecided = self.undecided
+        rows, done = undecided.nonzero().squeeze(1), (~undecided).nonzero().squeeze(1)
+        bx0, bx1, by0, by1 = self._box
+        self.headed[done, :, bx0:bx1, by0:by1] = False
+        self.reach[done, bx0:bx1, by0:by1] = False
+        if rows.numel() == 0:
+            return
+        x0, x1, y0, y1 = self._box = (self._window(self.reach[rows, bx0:bx1, by0:by1], bx0, by0) if window
+                                      else (0, self.shape[0], 0, self.shape[1]))
+        cells = self.headed[rows, :, x0:x1, y0:y1].to(torch.float32)
+        m = self.robot.cells_per_step + 1
+        moved = torch.nn.functional.conv2d(cells, self._kernels, padding=m, groups=self.robot.heading_bins) > 0.5
+        turned = moved.clone()
+        for s in range(1, self.robot.turn_bins + 1):  # any bin the turn reaches, either way round
+            turned |= moved.roll(s, dims=1) | moved.roll(-s, dims=1)
+        taken = self.walker_cells(walkers[rows], active[rows], (x0, x1, y0, y1))
+        new = turned & (self.free[rows, x0:x1, y0:y1] & ~taken)[:, None]
+        self.headed[rows, :, x0:x1, y0:y1] = new
+        anywhere = new.any(1)
+        self.reach[rows, x0:x1, y0:y1] = anywhere
+        reached = (anywhere & self.goal[rows, x0:x1, y0:y1]).flatten(1).any(1)
+        empty = ~anywhere.flatten(1).any(1)
+        self.arrival[rows[reached]] = self.steps
+        self.emptied[rows[empty]] = self.steps
+
+
 def oracle_episodes(env: Any, *, map_name: str = "", max_steps: int | None = None, spl_reference: str = "geodesic",
-                    spl_inflation: float = 0.2, robot: OracleRobot | None = None) -> list[EpisodeLog]:
+                    spl_inflation: float = 0.2, robot: OracleRobot | None = None,
+                    kinematics: str = "any") -> list[EpisodeLog]:
     """The oracle's episode on every world of ``env``, the episodes an evaluation of ``env`` runs.
 
     The env is reset once and stepped (the robot's actions do not matter: the walkers do not
@@ -356,7 +568,9 @@ def oracle_episodes(env: Any, *, map_name: str = "", max_steps: int | None = Non
         map_name: recorded in the logs.
         max_steps: the step limit (default and at most: the env's ``max_steps``).
         spl_reference, spl_inflation: as in :func:`tentarl.evaluation.run_episodes`.
-        robot: the relaxed robot (default :meth:`OracleRobot.of_env`).
+        robot: the relaxed robot (default :meth:`OracleRobot.of_env` with ``kinematics``).
+        kinematics: ``"any"`` (:class:`SpaceTimeReach`) or ``"unicycle"`` (:class:`UnicycleReach`,
+            from each world's start heading); a given ``robot`` with a ``turn_rate`` is a unicycle.
 
     Raises:
         ValueError: walkers that react to the robot (``env.pedestrians_react_to_robot``).
@@ -366,14 +580,18 @@ def oracle_episodes(env: Any, *, map_name: str = "", max_steps: int | None = Non
     base = getattr(env, "base_env", env)
     cfg = base.config
     check_oracle_env_config(cfg)
-    robot = robot or OracleRobot.of_env(base)
+    robot = robot or OracleRobot.of_env(base, kinematics=kinematics)
     limit = cfg.max_steps if max_steps is None else min(int(max_steps), cfg.max_steps)
     td = env.reset()
     n = base.num_envs
-    starts, goals = td.get("robot_pose")[:, :2].to(torch.float64).cpu(), td.get("goal").to(torch.float64).cpu()
+    pose = td.get("robot_pose").to(torch.float64).cpu()
+    starts, goals = pose[:, :2], td.get("goal").to(torch.float64).cpu()
     groups = [(torch.tensor([i for i in range(n) if base.maps[i] is spec]), spec)
               for spec in {id(m): m for m in base.maps}.values()]
-    reaches = [(w, SpaceTimeReach(spec, starts[w], goals[w], robot=robot)) for w, spec in groups]
+    if robot.turn_rate is None:
+        reaches = [(w, SpaceTimeReach(spec, starts[w], goals[w], robot=robot)) for w, spec in groups]
+    else:
+        reaches = [(w, UnicycleReach(spec, starts[w], goals[w], headings=pose[w, 2], robot=robot)) for w, spec in groups]
     action = torch.zeros(n, dtype=torch.int64)
     for _ in range(limit):
         if not any(bool(r.undecided.any()) for _, r in reaches):

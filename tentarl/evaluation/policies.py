@@ -7,8 +7,9 @@ raw :class:`tentarl.envs.NavigationEnv` for a planner; ``recipe=`` the checkpoin
 
 * ``tentabot_heuristic``, ``dwa``, ``teb``: :mod:`tentarl.planners`;
 * ``pretrained:NAME``: ``tentarl/pretrained/NAME/checkpoint.pt`` in the installed package;
-* ``oracle``: no policy but the upper bound of :mod:`tentarl.evaluation.oracle` (whether any
-  robot could have won each episode, knowing the walkers' future);
+* ``oracle``, ``oracle_unicycle``: no policy but the upper bounds of :mod:`tentarl.evaluation.oracle`
+  (whether any robot could have won each episode, knowing the walkers' future; the second keeps
+  the robot's heading: forward only, at its top turn rate);
 * anything else: a run folder of ``tentarl-train`` (holding ``checkpoint.pt``) or a checkpoint
   file, loaded with ``weights_only=True``: its ``"policy"`` weights and ``"policy_spec"`` are
   needed. The learned policy acts greedily (the most likely action).
@@ -20,7 +21,7 @@ Examples:
     >>> resolve_policy("/no/such/run")
     Traceback (most recent call last):
     ...
-    tentarl.training.checkpoint.CheckpointError: checkpoint '/no/such/run' does not exist (give a tentarl-train run folder, a checkpoint file, pretrained:NAME, 'oracle' or one of ['dwa', 'teb', 'tentabot_heuristic'])
+    tentarl.training.checkpoint.CheckpointError: checkpoint '/no/such/run' does not exist (give a tentarl-train run folder, a checkpoint file, pretrained:NAME, one of ['oracle', 'oracle_unicycle'] (the oracles) or one of ['dwa', 'teb', 'tentabot_heuristic'] (the planners))
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from tentarl.evaluation.oracle import ORACLE
+from tentarl.evaluation.oracle import ORACLES
 from tentarl.export import PRETRAINED_PREFIX, resolve_checkpoint
 from tentarl.training.checkpoint import CHECKPOINT_NAME, CheckpointError, load_checkpoint
 from tentarl.training.pretrained import list_pretrained
@@ -66,7 +67,7 @@ def load_eval_checkpoint(path: str | os.PathLike) -> tuple[dict[str, Any], str]:
         missing = os.path.join(path, CHECKPOINT_NAME) if os.path.isdir(path) else os.fspath(path)
         raise CheckpointError(
             f"checkpoint {missing!r} does not exist (give a tentarl-train run folder, a checkpoint file, "
-            f"pretrained:NAME, {ORACLE!r} or one of {sorted(PLANNERS)})"
+            f"pretrained:NAME, one of {sorted(ORACLES)} (the oracles) or one of {sorted(PLANNERS)} (the planners))"
         ) from None
     state = load_checkpoint(file)
     missing = [k for k in ("policy", "policy_spec") if k not in state]
@@ -178,7 +179,7 @@ class PolicySource:
 
 
 def resolve_policy(spec: str, *, planner_overrides: Any = None, robot: str | None = None) -> PolicySource:
-    """Resolves a ``policy=`` string (planner name, ``pretrained:NAME``, run folder or file, or ``oracle``).
+    """Resolves a ``policy=`` string (planner name, ``pretrained:NAME``, run folder or file, or an oracle).
 
     Args:
         spec: the value of ``policy=``.
@@ -205,8 +206,8 @@ def resolve_policy(spec: str, *, planner_overrides: Any = None, robot: str | Non
 
     if not isinstance(spec, str) or not spec:
         raise ValueError(f"policy must be a non-empty string, got {spec!r}")
-    if spec == ORACLE:
-        return PolicySource(name=ORACLE, kind="oracle", robot_choice=robot)
+    if spec in ORACLES:
+        return PolicySource(name=spec, kind="oracle", robot_choice=robot)
     if spec in PLANNERS:
         cfg = planner_overrides
         if cfg is None or isinstance(cfg, Mapping):

@@ -470,9 +470,10 @@ def evaluate_maps(
             for k, name in enumerate(chunk):
                 envs.append(source.make_env(name, num_envs=episodes, seed=int(seeds[first + k]), **opts))
             if source.kind == "oracle":  # the upper bound: no policy, the walkers' known future
-                from tentarl.evaluation.oracle import oracle_episodes
+                from tentarl.evaluation.oracle import ORACLES, oracle_episodes
 
-                logs = [oracle_episodes(env, map_name=label) for env, label in zip(envs, labels)]
+                logs = [oracle_episodes(env, map_name=label, kinematics=ORACLES[source.name])
+                        for env, label in zip(envs, labels)]
             else:
                 logs = run_episodes_together(envs, source.make_policy(envs[0]), map_names=labels)
         finally:
