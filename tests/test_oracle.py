@@ -3,6 +3,7 @@ a gap, agreement with real episodes, and its entry through tentarl-eval."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -205,6 +206,27 @@ def test_a_walker_met_head_on_is_escaped_backwards_only_by_the_any_direction_rob
     facing_walker, facing_niche = reach.arrival.tolist()
     assert facing_walker == -1 and int(reach.emptied[0]) > 0
     assert facing_niche > int(relaxed.arrival[1])
+
+
+def test_the_unicycle_grown_in_its_window_is_grown_on_the_whole_grid():
+    room = _room()
+    starts = torch.tensor([[4.6, 2.0], [1.0, 2.0], [1.0, 0.6]])
+    goals = torch.tensor([[5.0, 2.0], [5.0, 2.0], [5.0, 3.4]])
+    headings = torch.tensor([0.0, math.pi / 2, -math.pi])
+    coarse = dataclasses.replace(UNICYCLE, cells_per_step=2)  # the same code, a quarter of the cells
+    reach = UnicycleReach(room, starts, goals, headings=headings, robot=coarse)
+    whole = UnicycleReach(room, starts, goals, headings=headings, robot=coarse)
+    ys = torch.arange(0.25, 4.0, 0.5)
+    active = torch.ones(3, 8, dtype=torch.bool)
+    active[2, 0] = False
+    for t in range(60):
+        x = max(5.8 - 0.15 * t, 0.2)
+        walkers = torch.stack([torch.full_like(ys, x), ys], -1)[None].expand(3, -1, -1)
+        reach.advance(walkers, active)
+        whole.advance(walkers, active, window=False)
+        assert torch.equal(reach.headed, whole.headed) and torch.equal(reach.reach, whole.reach), t
+    assert torch.equal(reach.arrival, whole.arrival) and torch.equal(reach.emptied, whole.emptied)
+    assert int(reach.arrival[0]) > 0 and int(reach.emptied[1]) > 0
 
 
 def test_every_episode_dwa_wins_the_oracle_wins_no_later():
