@@ -313,6 +313,7 @@ def heading_kernels(robot: OracleRobot, *, arc_pieces: int = 255) -> torch.Tenso
     poly = torch.cat([torch.zeros(robot.heading_bins, 1, 2, dtype=torch.float64), corners], 1)  # [H, V, 2]
     edges = poly.roll(-1, dims=1) - poly
     normals = torch.stack([-edges[..., 1], edges[..., 0]], -1)
+    normals = normals / normals.norm(dim=-1, keepdim=True)  # unit axes: projections (and the tolerance) in cells
     square_axes = torch.eye(2, dtype=torch.float64).expand(robot.heading_bins, 2, 2)
     axes = torch.cat([normals, square_axes], 1)  # [H, A, 2]
     proj = axes @ poly.transpose(1, 2)  # [H, A, V]
