@@ -446,22 +446,32 @@ class SpaceTimeReach:
         self.steps += 1
         undecided = self.undecided
         rows, done = undecided.nonzero().squeeze(1), (~undecided).nonzero().squeeze(1)
-        bx0, bx1, by0, by1 = self._box
-        self.reach[done, bx0:bx1, by0:by1] = False  # decided: their cells are dropped
+        self._drop(done, self._box)  # decided: their cells are dropped
         if rows.numel() == 0:
             return
         # only the box around the undecided episodes' reachable cells that one action can reach:
         # outside it the growth is empty, so the result is that of the whole grid
+        bx0, bx1, by0, by1 = self._box
         x0, x1, y0, y1 = self._box = (self._window(self.reach[rows, bx0:bx1, by0:by1], bx0, by0) if window
                                       else (0, self.shape[0], 0, self.shape[1]))
-        grown = grow(self.reach[rows, x0:x1, y0:y1], self._half_widths)
         taken = self.walker_cells(walkers[rows], active[rows], (x0, x1, y0, y1))
-        new = grown & self.free[rows, x0:x1, y0:y1] & ~taken
+        new = self._grow(rows, (x0, x1, y0, y1), self.free[rows, x0:x1, y0:y1] & ~taken)
         self.reach[rows, x0:x1, y0:y1] = new
         reached = (new & self.goal[rows, x0:x1, y0:y1]).flatten(1).any(1)
         empty = ~new.flatten(1).any(1)
         self.arrival[rows[reached]] = self.steps
         self.emptied[rows[empty]] = self.steps
+
+    def _drop(self, done: torch.Tensor, box: tuple[int, int, int, int]) -> None:
+        """Forget the cells of the decided episodes ``done`` (they lie in ``box``)."""
+        x0, x1, y0, y1 = box
+        self.reach[done, x0:x1, y0:y1] = False
+
+    def _grow(self, rows: torch.Tensor, box: tuple[int, int, int, int], allowed: torch.Tensor) -> torch.Tensor:
+        """``[M, w, h]`` the cells of ``box`` reachable after one more action in episodes ``rows``,
+        of those ``allowed`` (free of walls and walkers)."""
+        x0, x1, y0, y1 = box
+        return grow(self.reach[rows, x0:x1, y0:y1], self._half_widths) & allowed
 
     def _window(self, reach: torch.Tensor, x0: int, y0: int) -> tuple[int, int, int, int]:
         """``(x0, x1, y0, y1)``: the cells of ``reach`` ``[M, w, h]`` (the grid from ``(x0, y0)`` on)
@@ -519,37 +529,23 @@ class UnicycleReach(SpaceTimeReach):
         self._kernels = heading_kernels(robot)
         self._half_widths = [robot.cells_per_step + 1]  # the window's margin: the kernels' reach
 
-    def advance(self, walkers: torch.Tensor, active: torch.Tensor, *, window: bool = True) -> None:
-        """One action, as :meth:`SpaceTimeReach.advance`, over the heading bins."""
-        n = self.headed.shape[0]
-        if walkers.ndim != 3 or walkers.shape[0] != n or walkers.shape[-1] != 2 or active.shape != walkers.shape[:2]:
-            raise ValueError(f"walkers must be [{n}, P, 2] with active [{n}, P], got {tuple(walkers.shape)} "
-                             f"and {tuple(active.shape)}")
-        self.steps += 1
-        undecided = self.undecided
-        rows, done = undecided.nonzero().squeeze(1), (~undecided).nonzero().squeeze(1)
-        bx0, bx1, by0, by1 = self._box
-        self.headed[done, :, bx0:bx1, by0:by1] = False
-        self.reach[done, bx0:bx1, by0:by1] = False
-        if rows.numel() == 0:
-            return
-        x0, x1, y0, y1 = self._box = (self._window(self.reach[rows, bx0:bx1, by0:by1], bx0, by0) if window
-                                      else (0, self.shape[0], 0, self.shape[1]))
+    def _drop(self, done: torch.Tensor, box: tuple[int, int, int, int]) -> None:
+        x0, x1, y0, y1 = box
+        self.headed[done, :, x0:x1, y0:y1] = False
+        super()._drop(done, box)
+
+    def _grow(self, rows: torch.Tensor, box: tuple[int, int, int, int], allowed: torch.Tensor) -> torch.Tensor:
+        """Each heading bin's cells moved by its kernel, then spread to the bins one turn reaches."""
+        x0, x1, y0, y1 = box
         cells = self.headed[rows, :, x0:x1, y0:y1].to(torch.float32)
         m = self.robot.cells_per_step + 1
         moved = torch.nn.functional.conv2d(cells, self._kernels, padding=m, groups=self.robot.heading_bins) > 0.5
         turned = moved.clone()
         for s in range(1, self.robot.turn_bins + 1):  # any bin the turn reaches, either way round
             turned |= moved.roll(s, dims=1) | moved.roll(-s, dims=1)
-        taken = self.walker_cells(walkers[rows], active[rows], (x0, x1, y0, y1))
-        new = turned & (self.free[rows, x0:x1, y0:y1] & ~taken)[:, None]
+        new = turned & allowed[:, None]
         self.headed[rows, :, x0:x1, y0:y1] = new
-        anywhere = new.any(1)
-        self.reach[rows, x0:x1, y0:y1] = anywhere
-        reached = (anywhere & self.goal[rows, x0:x1, y0:y1]).flatten(1).any(1)
-        empty = ~anywhere.flatten(1).any(1)
-        self.arrival[rows[reached]] = self.steps
-        self.emptied[rows[empty]] = self.steps
+        return new.any(1)
 
 
 def oracle_episodes(env: Any, *, map_name: str = "", max_steps: int | None = None, spl_reference: str = "geodesic",
