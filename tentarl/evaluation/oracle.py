@@ -388,6 +388,7 @@ class SpaceTimeReach:
         r = torch.arange(-m, m + 1)
         self._walker_offsets = torch.stack(torch.meshgrid(r, r, indexing="ij"), -1).reshape(-1, 2)
         self._half_widths = step_half_widths(robot.cells_per_step)
+        self._margin = self._half_widths[0]  # the cells one action can move, the window's margin
         self.arrival = torch.full((n,), -1, dtype=torch.int64)
         self.emptied = torch.full((n,), -1, dtype=torch.int64)
         self.arrival[(self.reach & self.goal).flatten(1).any(1)] = 0
@@ -479,7 +480,7 @@ class SpaceTimeReach:
         rows, cols = reach.any(2).any(0).nonzero(), reach.any(1).any(0).nonzero()
         if rows.numel() == 0:
             return x0, x0, y0, y0
-        m = self._half_widths[0]
+        m = self._margin
         return (max(x0 + int(rows.min()) - m, 0), min(x0 + int(rows.max()) + m + 1, self.shape[0]),
                 max(y0 + int(cols.min()) - m, 0), min(y0 + int(cols.max()) + m + 1, self.shape[1]))
 
@@ -527,7 +528,7 @@ class UnicycleReach(SpaceTimeReach):
         self.headed = torch.zeros(n, robot.heading_bins, *self.shape, dtype=torch.bool)
         self.headed[torch.arange(n), bins] = self.reach
         self._kernels = heading_kernels(robot)
-        self._half_widths = [robot.cells_per_step + 1]  # the window's margin: the kernels' reach
+        self._margin = self._kernels.shape[-1] // 2  # the kernels' reach, the window's margin
 
     def _drop(self, done: torch.Tensor, box: tuple[int, int, int, int]) -> None:
         x0, x1, y0, y1 = box
@@ -538,8 +539,8 @@ class UnicycleReach(SpaceTimeReach):
         """Each heading bin's cells moved by its kernel, then spread to the bins one turn reaches."""
         x0, x1, y0, y1 = box
         cells = self.headed[rows, :, x0:x1, y0:y1].to(torch.float32)
-        m = self.robot.cells_per_step + 1
-        moved = torch.nn.functional.conv2d(cells, self._kernels, padding=m, groups=self.robot.heading_bins) > 0.5
+        moved = torch.nn.functional.conv2d(cells, self._kernels, padding=self._margin,
+                                           groups=self.robot.heading_bins) > 0.5
         turned = moved.clone()
         for s in range(1, self.robot.turn_bins + 1):  # any bin the turn reaches, either way round
             turned |= moved.roll(s, dims=1) | moved.roll(-s, dims=1)
