@@ -160,6 +160,16 @@ def _leaf_shape(observation_spec: Composite, key) -> list[int]:
     return list(spec.shape[len(observation_spec.shape):])
 
 
+def _vector_dim(observation_spec: Composite, keys: Sequence) -> int:
+    total = 0
+    for key in keys:
+        shape = _leaf_shape(observation_spec, key)
+        if len(shape) != 1:
+            raise ValueError(f"vector input {key!r} must be 1-D per world, got shape {shape}")
+        total += shape[0]
+    return total
+
+
 def build_actor_critic(
     config: ModelConfig,
     *,
@@ -167,9 +177,13 @@ def build_actor_critic(
     action_spec: TensorSpec,
     frames_key="observation",
     vector_keys: Sequence = ("target", "previous_action"),
+    critic_vector_keys: Sequence = (),
     device: torch.device | str | None = None,
 ) -> tuple[ProbabilisticActor, ValueOperator]:
     """A categorical actor over the ``K`` actions and a value critic, separate networks.
+
+    With ``critic_vector_keys`` the critic reads more than the actor (an asymmetric
+    actor-critic, e.g. the privileged ``"critic_walkers"``); the actor's inputs stay the same.
 
     Args:
         config: the network variant.
@@ -178,6 +192,7 @@ def build_actor_critic(
         action_spec: the env's action spec (a ``Categorical`` over ``K``).
         frames_key: the stacked observation the convolutions (or the FC input) take.
         vector_keys: vectors concatenated after the frame features.
+        critic_vector_keys: vectors only the critic reads, after ``vector_keys``.
         device: where the parameters go.
 
     Returns:
@@ -199,12 +214,7 @@ def build_actor_critic(
         (torch.Size([4]), torch.Size([4, 105]), torch.Size([4, 1]))
     """
     frame_shape = _leaf_shape(observation_spec, frames_key)
-    vector_dim = 0
-    for key in vector_keys:
-        shape = _leaf_shape(observation_spec, key)
-        if len(shape) != 1:
-            raise ValueError(f"vector input {key!r} must be 1-D per world, got shape {shape}")
-        vector_dim += shape[0]
+    vector_dim, critic_dim = (_vector_dim(observation_spec, keys) for keys in (vector_keys, critic_vector_keys))
     space = getattr(action_spec, "space", None)
     num_actions = getattr(space, "n", None)
     if num_actions is None:
@@ -212,8 +222,9 @@ def build_actor_critic(
     in_keys = [frames_key, *vector_keys]
     policy = PolicyNet(build_feature_net(config, frame_shape, vector_dim), int(num_actions),
                        ortho_init=config.ortho_init).to(device)
-    value = ValueNet(build_feature_net(config, frame_shape, vector_dim), ortho_init=config.ortho_init).to(device)
-    critic = ValueOperator(value, in_keys=in_keys)
+    value = ValueNet(build_feature_net(config, frame_shape, vector_dim + critic_dim),
+                     ortho_init=config.ortho_init).to(device)
+    critic = ValueOperator(value, in_keys=[*in_keys, *critic_vector_keys])
     return wrap_actor(policy, in_keys=in_keys, action_spec=action_spec), critic
 
 

@@ -203,7 +203,8 @@ class PPOTrainer:
         self.policy_spec = PolicySpec.from_env(probe, config)
         self.actor, self.critic = build_actor_critic(
             config.model, observation_spec=probe.observation_spec, action_spec=probe.action_spec_unbatched,
-            frames_key=FRAMES_KEY, vector_keys=config.observation.vector_keys, device=self.device)
+            frames_key=FRAMES_KEY, vector_keys=config.observation.vector_keys,
+            critic_vector_keys=config.observation.critic_keys, device=self.device)
         probe.close()
         ppo = config.ppo
         self.loss = ClipPPOLoss(self.actor, self.critic, clip_epsilon=ppo.clip_epsilon,

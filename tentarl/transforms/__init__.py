@@ -13,8 +13,9 @@ from tentarl.transforms.frame_stack import LAYOUTS, SkipFrameStack
 from tentarl.transforms.laser import (LaserImage, LaserRings, LaserScan, LaserSectors, beam_sectors, laser_image, laser_rings,
                                       normalize_scan, ring_edges, sector_ranges)
 from tentarl.transforms.occupancy import OccupancyEncoder, sensor_keys
-from tentarl.transforms.pipeline import (FRAMES_KEY, OBSERVATION_KINDS, SURROUND_KEY, VECTOR_KEYS, ObservationConfig,
-                                         build_observation_transforms)
+from tentarl.transforms.pipeline import (CRITIC_WALKERS_KEY, FRAMES_KEY, OBSERVATION_KINDS, SURROUND_KEY, VECTOR_KEYS,
+                                         ObservationConfig, build_observation_transforms)
+from tentarl.transforms.privileged import WALKER_FEATURES, WalkersInRobotFrame, walkers_in_robot_frame
 from tentarl.transforms.robot_state import PreviousAction, TargetObservation, goal_in_robot_frame
 
 __all__ = [
@@ -22,6 +23,7 @@ __all__ = [
     "FRAMES_KEY",
     "VECTOR_KEYS",
     "SURROUND_KEY",
+    "CRITIC_WALKERS_KEY",
     "OBSERVATION_KINDS",
     "ObservationConfig",
     "build_observation_transforms",
@@ -41,4 +43,7 @@ __all__ = [
     "laser_image",
     "laser_rings",
     "ring_edges",
+    "WalkersInRobotFrame",
+    "walkers_in_robot_frame",
+    "WALKER_FEATURES",
 ]

@@ -11,10 +11,11 @@ from tentarl.primitives import ROBOT_PRESETS
 from tentarl.transforms.frame_stack import LAYOUTS, SkipFrameStack
 from tentarl.transforms.laser import LaserImage, LaserRings, LaserScan, LaserSectors
 from tentarl.transforms.occupancy import OccupancyEncoder
+from tentarl.transforms.privileged import WalkersInRobotFrame
 from tentarl.transforms.robot_state import PreviousAction, TargetObservation
 
 __all__ = ["ObservationConfig", "OBSERVATION_KINDS", "build_observation_transforms", "FRAMES_KEY", "VECTOR_KEYS",
-           "SURROUND_KEY"]
+           "SURROUND_KEY", "CRITIC_WALKERS_KEY"]
 
 OBSERVATION_KINDS = ("tentabot", "laser", "laser_image", "laser_rings")
 #: the key of the stacked observation every network reads
@@ -23,6 +24,8 @@ FRAMES_KEY = "observation"
 VECTOR_KEYS = ("target", "previous_action")
 #: the stacked nearest-return-per-sector vector, read after them when ``surround_sectors > 0``
 SURROUND_KEY = "surround"
+#: the nearest walkers in the robot frame, read by the critic only when ``critic_walkers > 0``
+CRITIC_WALKERS_KEY = "critic_walkers"
 
 
 @dataclass(kw_only=True)
@@ -50,6 +53,10 @@ class ObservationConfig:
             in each of this many slices of the full circle (:class:`~tentarl.transforms.laser.LaserSectors`),
             stacked like the frames (``n_stack`` x ``surround_sectors`` values); it covers what
             comes from behind, outside every motion primitive. ``0``: not read (the paper).
+        critic_walkers: if > 0, the critic (never the actor) also reads the env's ground truth
+            on this many nearest walkers within 6 m, in the robot frame
+            (:class:`~tentarl.transforms.privileged.WalkersInRobotFrame`): an asymmetric
+            actor-critic. The trained policy's inputs do not change. ``0``: not read (the paper).
 
     Examples:
         >>> from tentarl.transforms import ObservationConfig
@@ -77,6 +84,7 @@ class ObservationConfig:
     drop_raw: bool = True
     subgoal: float | None = None
     surround_sectors: int = 0
+    critic_walkers: int = 0
 
     def __post_init__(self) -> None:
         if self.kind not in OBSERVATION_KINDS:
@@ -99,6 +107,8 @@ class ObservationConfig:
         if isinstance(self.surround_sectors, bool) or not isinstance(self.surround_sectors, int) \
                 or self.surround_sectors < 0:
             raise ValueError(f"observation.surround_sectors: must be an int >= 0 (0: none), got {self.surround_sectors!r}")
+        if isinstance(self.critic_walkers, bool) or not isinstance(self.critic_walkers, int) or self.critic_walkers < 0:
+            raise ValueError(f"observation.critic_walkers: must be an int >= 0 (0: none), got {self.critic_walkers!r}")
 
     @property
     def vector_keys(self) -> tuple[str, ...]:
@@ -110,6 +120,17 @@ class ObservationConfig:
             (('target', 'previous_action'), ('target', 'previous_action', 'surround'))
         """
         return VECTOR_KEYS + ((SURROUND_KEY,) if self.surround_sectors else ())
+
+    @property
+    def critic_keys(self) -> tuple[str, ...]:
+        """The vectors only the critic reads, after the policy's (privileged, training only).
+
+        Examples:
+            >>> from tentarl.transforms import ObservationConfig
+            >>> ObservationConfig().critic_keys, ObservationConfig(critic_walkers=6).critic_keys
+            ((), ('critic_walkers',))
+        """
+        return (CRITIC_WALKERS_KEY,) if self.critic_walkers else ()
 
     @property
     def uses_depth(self) -> bool:
@@ -149,7 +170,8 @@ def build_observation_transforms(config: ObservationConfig, env, *, robot: str |
     The result writes ``"observation"`` (the stacked frames in the configured layout),
     ``"target"`` ``[*batch, 2]`` and ``"previous_action"`` ``[*batch, 2]``; with
     ``surround_sectors`` also ``"surround"`` ``[*batch, n_stack * surround_sectors]``
-    (``config.vector_keys`` lists the vectors).
+    (``config.vector_keys`` lists the vectors); with ``critic_walkers`` also
+    ``"critic_walkers"`` ``[*batch, critic_walkers * 5]`` (``config.critic_keys``).
 
     Args:
         config: the observation variant.
@@ -211,6 +233,8 @@ def build_observation_transforms(config: ObservationConfig, env, *, robot: str |
         transforms.append(TargetObservation(goal_key="subgoal"))
     else:
         transforms.append(TargetObservation())
+    if config.critic_walkers:
+        transforms.append(WalkersInRobotFrame(slots=config.critic_walkers, out_key=CRITIC_WALKERS_KEY))
     prims = env.primitives
     transforms.append(PreviousAction(prims.actions, rest_index=prims.rest_action_index))
     if config.drop_raw:

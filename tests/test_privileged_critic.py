@@ -1,0 +1,120 @@
+"""``observation.critic_walkers``: the critic (never the actor) reads the nearest walkers exactly,
+from the transform's geometry to a run that trains, resumes and evaluates on the actor alone."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+from tensordict import TensorDict
+
+from tentarl.transforms import ObservationConfig, WalkersInRobotFrame, walkers_in_robot_frame
+
+TINY = ["ppo.num_envs=2", "ppo.frames_per_batch=16", "ppo.minibatch_size=8", "ppo.epochs=1",
+        "progress=false", "checkpoint_interval=1"]
+
+
+def test_walkers_are_rotated_into_the_robot_frame_nearest_first():
+    g = torch.Generator().manual_seed(0)
+    pose = torch.cat([torch.rand(4, 2, generator=g) * 4, (torch.rand(4, 1, generator=g) - 0.5) * 2 * math.pi], -1)
+    vel = torch.stack([torch.rand(4, generator=g) * 0.5, torch.zeros(4)], -1)
+    peds = torch.rand(4, 7, 4, generator=g) * 6 - 3
+    active = torch.rand(4, 7, generator=g) > 0.3
+    out = walkers_in_robot_frame(pose, vel, peds, active, slots=5, max_distance=3.0)
+    assert out.shape == (4, 5, 5)
+    for n in range(4):
+        x, y, yaw = pose[n].tolist()
+        robot_v = vel[n, 0] * torch.tensor([math.cos(yaw), math.sin(yaw)])
+        rot = torch.tensor([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])  # world -> robot
+        rows = []
+        for p in range(7):
+            d = peds[n, p, :2] - torch.tensor([x, y])
+            if active[n, p] and d.norm() <= 3.0:
+                rows.append((float(d.norm()), torch.cat([rot @ d, rot @ (peds[n, p, 2:] - robot_v), torch.ones(1)])))
+        rows.sort(key=lambda r: r[0])
+        expected = torch.zeros(5, 5)
+        for k, (_, row) in enumerate(rows[:5]):
+            expected[k] = row
+        torch.testing.assert_close(out[n], expected, atol=1e-5, rtol=1e-5)
+        # what the slots hold is the robot-frame geometry: distances survive the rotation
+        kept = out[n, :, 4] > 0
+        torch.testing.assert_close(out[n, kept, :2].norm(dim=-1), torch.tensor([r[0] for r in rows[:5]]))
+
+
+def test_more_slots_than_walkers_and_no_walkers_at_all_stay_empty():
+    pose, vel = torch.zeros(1, 3), torch.zeros(1, 2)
+    one = walkers_in_robot_frame(pose, vel, torch.tensor([[[1.0, 1.0, 0.0, 0.0]]]), torch.ones(1, 1, dtype=torch.bool),
+                                 slots=3, max_distance=6.0)
+    assert one[0, :, 4].tolist() == [1.0, 0.0, 0.0] and one[0, 1:].abs().sum() == 0
+    none = walkers_in_robot_frame(pose, vel, torch.zeros(1, 0, 4), torch.zeros(1, 0, dtype=torch.bool),
+                                  slots=3, max_distance=6.0)
+    assert none.shape == (1, 3, 5) and none.abs().sum() == 0
+
+
+def test_bad_input_is_named():
+    with pytest.raises(ValueError, match="slots must be an int >= 1, got 0"):
+        WalkersInRobotFrame(slots=0)
+    with pytest.raises(ValueError, match="max_distance must be > 0"):
+        WalkersInRobotFrame(slots=2, max_distance=0.0)
+    with pytest.raises(ValueError, match="observation.critic_walkers: must be an int >= 0"):
+        ObservationConfig(critic_walkers=-1)
+    with pytest.raises(ValueError, match=r"pedestrians must be \[..., P, 4\].*\(1, 2, 3\)"):
+        walkers_in_robot_frame(torch.zeros(1, 3), torch.zeros(1, 2), torch.zeros(1, 2, 3),
+                               torch.ones(1, 2, dtype=torch.bool), slots=1, max_distance=1.0)
+    t = WalkersInRobotFrame(slots=1)
+    with pytest.raises(KeyError, match="pedestrians"):
+        t(TensorDict({"robot_pose": torch.zeros(1, 3)}, [1]))
+
+
+def test_the_env_writes_its_own_walkers_for_the_critic():
+    from tentarl.envs import make_env
+    from tentarl.training.config import recipe_config
+
+    cfg = recipe_config("tentabot_fc", overrides=["observation.critic_walkers=3"])
+    assert cfg.observation.vector_keys == ("target", "previous_action")  # the actor's inputs do not change
+    env = make_env(map="t0d", num_envs=2, seed=1, recipe=cfg)
+    td = env.reset()
+    for _ in range(3):
+        td.set("action", torch.randint(0, int(env.action_spec.space.n), (2,)))
+        td = env.step(td)["next"]
+    assert td["critic_walkers"].shape == (2, 15)
+    expected = walkers_in_robot_frame(td["robot_pose"], td["robot_velocity"], td["pedestrians"],
+                                      td["pedestrians_active"], slots=3, max_distance=6.0).flatten(-2)
+    torch.testing.assert_close(td["critic_walkers"], expected)
+    assert (td["critic_walkers"].view(2, 3, 5)[..., 4] > 0).any(), "T0(D) has walkers within 6 m of the robot"
+    env.close()
+
+
+def test_only_the_critic_reads_the_walkers_and_the_run_trains_resumes_and_evaluates(tmp_path):
+    from tentarl.evaluation.cli import evaluate
+    from tentarl.models import PolicySpec
+    from tentarl.training import load_checkpoint, load_config, train
+
+    run = tmp_path / "run"
+    overrides = ["recipe=tentabot_fc", "curriculum.stages=[t0d]", "observation.critic_walkers=4", *TINY]
+    train(load_config([*overrides, "total_frames=32"]), output_dir=run)
+    state = load_checkpoint(run / "checkpoint.pt")
+    spec = PolicySpec.from_plain(state["policy_spec"])
+    assert spec.in_keys == ["observation", "target", "previous_action"] and spec.observation.critic_walkers == 4
+    # the value net's first layer takes the 4 x 5 walker values beside the policy's inputs; the policy's does not
+    first_layer = [v for k, v in state["critic"].items() if k.endswith("weight") and v.ndim == 2][0]
+    policy_first = [v for k, v in state["policy"].items() if k.endswith("weight") and v.ndim == 2][0]
+    assert first_layer.shape[1] == spec.frame_shape[0] + spec.vector_dim + 20
+    assert policy_first.shape[1] == spec.frame_shape[0] + spec.vector_dim
+    train(load_config([*overrides, "total_frames=64"]), output_dir=run)  # resumes from the checkpoint
+    assert load_checkpoint(run / "checkpoint.pt")["frames"] >= 64
+    out = evaluate([f"policy={run}", "maps=[t0d]", "episodes=1", "max_steps=3", "plots=false",
+                    f"output_dir={tmp_path / 'eval'}"])
+    assert out is not None
+
+
+def test_protocol_worlds_patrol_surround_caution_critic_changes_only_the_critic():
+    import dataclasses
+
+    from tentarl.training import load_config
+
+    critic = load_config(["recipe=tentabot_1dcnn_fc", "protocol=worlds_patrol_surround_caution_critic"])
+    caution = load_config(["recipe=tentabot_1dcnn_fc", "protocol=worlds_patrol_surround_caution"])
+    assert critic == dataclasses.replace(caution, protocol_name="worlds_patrol_surround_caution_critic",
+                                         observation=dataclasses.replace(caution.observation, critic_walkers=6))
