@@ -555,7 +555,10 @@ def oracle_episodes(env: Any, *, map_name: str = "", max_steps: int | None = Non
     """The oracle's episode on every world of ``env``, the episodes an evaluation of ``env`` runs.
 
     The env is reset once and stepped (the robot's actions do not matter: the walkers do not
-    react to it) until every world's episode is decided or the step limit is reached. Each log:
+    react to it) until every world's episode is decided or the step limit is reached. A world
+    whose env episode ends first (the real robot, standing still, is run into) keeps being
+    stepped without a reset: ``NavigationEnv._step`` never resets a world on its own, so its
+    walkers walk on as in an unbroken episode. Each log:
     ``"success"`` after ``arrival`` steps (the earliest the relaxed robot reaches the goal),
     ``"failure"`` with cause ``"pedestrian"`` when walkers left it nowhere to be, ``"timeout"``
     otherwise. ``path_length`` is what the relaxed robot covers at top speed in that time (an
