@@ -14,8 +14,8 @@ from tentarl.transforms.laser import (LaserImage, LaserRings, LaserScan, LaserSe
                                       normalize_scan, ring_edges, sector_ranges)
 from tentarl.transforms.occupancy import OccupancyEncoder, sensor_keys
 from tentarl.transforms.pipeline import (CRITIC_WALKERS_KEY, FRAMES_KEY, OBSERVATION_KINDS, SURROUND_KEY, VECTOR_KEYS,
-                                         ObservationConfig, build_observation_transforms)
-from tentarl.transforms.privileged import WALKER_FEATURES, WalkersInRobotFrame, walkers_in_robot_frame
+                                         WALKERS_KEY, ObservationConfig, build_observation_transforms)
+from tentarl.transforms.privileged import WALKER_FEATURES, WALKER_RANGE, WalkersInRobotFrame, walkers_in_robot_frame
 from tentarl.transforms.robot_state import PreviousAction, TargetObservation, goal_in_robot_frame
 
 __all__ = [
@@ -24,6 +24,7 @@ __all__ = [
     "VECTOR_KEYS",
     "SURROUND_KEY",
     "CRITIC_WALKERS_KEY",
+    "WALKERS_KEY",
     "OBSERVATION_KINDS",
     "ObservationConfig",
     "build_observation_transforms",
@@ -46,4 +47,5 @@ __all__ = [
     "WalkersInRobotFrame",
     "walkers_in_robot_frame",
     "WALKER_FEATURES",
+    "WALKER_RANGE",
 ]

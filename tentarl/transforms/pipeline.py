@@ -15,7 +15,7 @@ from tentarl.transforms.privileged import WalkersInRobotFrame
 from tentarl.transforms.robot_state import PreviousAction, TargetObservation
 
 __all__ = ["ObservationConfig", "OBSERVATION_KINDS", "build_observation_transforms", "FRAMES_KEY", "VECTOR_KEYS",
-           "SURROUND_KEY", "CRITIC_WALKERS_KEY"]
+           "SURROUND_KEY", "CRITIC_WALKERS_KEY", "WALKERS_KEY"]
 
 OBSERVATION_KINDS = ("tentabot", "laser", "laser_image", "laser_rings")
 #: the key of the stacked observation every network reads
@@ -26,6 +26,8 @@ VECTOR_KEYS = ("target", "previous_action")
 SURROUND_KEY = "surround"
 #: the nearest walkers in the robot frame, read by the critic only when ``critic_walkers > 0``
 CRITIC_WALKERS_KEY = "critic_walkers"
+#: the nearest walkers in the robot frame, read by the policy when ``walkers > 0``
+WALKERS_KEY = "walkers"
 
 
 @dataclass(kw_only=True)
@@ -57,6 +59,10 @@ class ObservationConfig:
             on this many nearest walkers within 6 m, in the robot frame
             (:class:`~tentarl.transforms.privileged.WalkersInRobotFrame`): an asymmetric
             actor-critic. The trained policy's inputs do not change. ``0``: not read (the paper).
+        walkers: if > 0, the policy (and so the critic) reads the same ground truth as its last
+            vector input, ``"walkers"``, as a perfect people tracker would give it: not the
+            paper's observation, and a robot running such a policy needs a tracker. It bounds
+            what knowing the walkers' motion buys. ``0``: not read (the paper).
 
     Examples:
         >>> from tentarl.transforms import ObservationConfig
@@ -85,6 +91,7 @@ class ObservationConfig:
     subgoal: float | None = None
     surround_sectors: int = 0
     critic_walkers: int = 0
+    walkers: int = 0
 
     def __post_init__(self) -> None:
         if self.kind not in OBSERVATION_KINDS:
@@ -107,8 +114,10 @@ class ObservationConfig:
         if isinstance(self.surround_sectors, bool) or not isinstance(self.surround_sectors, int) \
                 or self.surround_sectors < 0:
             raise ValueError(f"observation.surround_sectors: must be an int >= 0 (0: none), got {self.surround_sectors!r}")
-        if isinstance(self.critic_walkers, bool) or not isinstance(self.critic_walkers, int) or self.critic_walkers < 0:
-            raise ValueError(f"observation.critic_walkers: must be an int >= 0 (0: none), got {self.critic_walkers!r}")
+        for name in ("critic_walkers", "walkers"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise ValueError(f"observation.{name}: must be an int >= 0 (0: none), got {v!r}")
 
     @property
     def vector_keys(self) -> tuple[str, ...]:
@@ -118,8 +127,10 @@ class ObservationConfig:
             >>> from tentarl.transforms import ObservationConfig
             >>> ObservationConfig().vector_keys, ObservationConfig(surround_sectors=8).vector_keys
             (('target', 'previous_action'), ('target', 'previous_action', 'surround'))
+            >>> ObservationConfig(walkers=4).vector_keys
+            ('target', 'previous_action', 'walkers')
         """
-        return VECTOR_KEYS + ((SURROUND_KEY,) if self.surround_sectors else ())
+        return VECTOR_KEYS + ((SURROUND_KEY,) if self.surround_sectors else ()) + ((WALKERS_KEY,) if self.walkers else ())
 
     @property
     def critic_keys(self) -> tuple[str, ...]:
@@ -171,7 +182,8 @@ def build_observation_transforms(config: ObservationConfig, env, *, robot: str |
     ``"target"`` ``[*batch, 2]`` and ``"previous_action"`` ``[*batch, 2]``; with
     ``surround_sectors`` also ``"surround"`` ``[*batch, n_stack * surround_sectors]``
     (``config.vector_keys`` lists the vectors); with ``critic_walkers`` also
-    ``"critic_walkers"`` ``[*batch, critic_walkers * 5]`` (``config.critic_keys``).
+    ``"critic_walkers"`` ``[*batch, critic_walkers * 5]`` (``config.critic_keys``); with
+    ``walkers`` ``"walkers"`` ``[*batch, walkers * 5]`` (a policy input).
 
     Args:
         config: the observation variant.
@@ -235,6 +247,8 @@ def build_observation_transforms(config: ObservationConfig, env, *, robot: str |
         transforms.append(TargetObservation())
     if config.critic_walkers:
         transforms.append(WalkersInRobotFrame(slots=config.critic_walkers, out_key=CRITIC_WALKERS_KEY))
+    if config.walkers:
+        transforms.append(WalkersInRobotFrame(slots=config.walkers, out_key=WALKERS_KEY))
     prims = env.primitives
     transforms.append(PreviousAction(prims.actions, rest_index=prims.rest_action_index))
     if config.drop_raw:

@@ -19,11 +19,13 @@ from torchrl.envs.transforms import Transform
 
 from tentarl.transforms._utils import leaf_spec, unbounded_like
 
-__all__ = ["WalkersInRobotFrame", "walkers_in_robot_frame", "WALKER_FEATURES"]
+__all__ = ["WalkersInRobotFrame", "walkers_in_robot_frame", "WALKER_FEATURES", "WALKER_RANGE"]
 
 #: the values per walker slot: position (x, y) and velocity relative to the robot (vx, vy),
 #: both in the robot frame, then 1 for a walker in the slot, 0 for an empty slot
 WALKER_FEATURES = ("x", "y", "vx", "vy", "present")
+#: walkers farther than this from the robot's centre (m) leave their slot empty
+WALKER_RANGE = 6.0
 
 
 def walkers_in_robot_frame(robot_pose: torch.Tensor, robot_velocity: torch.Tensor, pedestrians: torch.Tensor,
@@ -84,9 +86,10 @@ class WalkersInRobotFrame(Transform):
     """Writes the nearest walkers' positions and velocities in the robot frame, flat ``[*batch, slots * 5]``.
 
     Privileged: it reads the env's ground truth (``"pedestrians"``, ``"pedestrians_active"``,
-    ``"robot_pose"``, ``"robot_velocity"``), which no sensor gives. The training pipeline feeds it
-    to the critic only (``observation.critic_walkers``); the actor never reads it, so a trained
-    policy needs nothing a real robot lacks.
+    ``"robot_pose"``, ``"robot_velocity"``), which no sensor gives. With
+    ``observation.critic_walkers`` the training pipeline feeds it to the critic only, so a trained
+    policy needs nothing a real robot lacks; with ``observation.walkers`` the policy reads it too,
+    as a perfect people tracker would give it (a robot then needs one).
 
     Args:
         slots: walkers kept, nearest first (>= 1).
@@ -104,7 +107,7 @@ class WalkersInRobotFrame(Transform):
         [1.0, 0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     """
 
-    def __init__(self, *, slots: int, max_distance: float = 6.0, out_key="critic_walkers") -> None:
+    def __init__(self, *, slots: int, max_distance: float = WALKER_RANGE, out_key="critic_walkers") -> None:
         if isinstance(slots, bool) or not isinstance(slots, int) or slots < 1:
             raise ValueError(f"WalkersInRobotFrame: slots must be an int >= 1, got {slots!r}")
         if not max_distance > 0:
