@@ -120,32 +120,12 @@ def test_protocol_worlds_patrol_surround_caution_critic_changes_only_the_critic(
                                          observation=dataclasses.replace(caution.observation, critic_walkers=6))
 
 
-def test_a_policy_that_reads_the_walkers_trains_evaluates_and_exports(tmp_path):
+def test_the_gym_box_of_the_walkers_input_contains_its_observations():
+    # training, evaluation and export of a walkers policy: tests/test_surround.py (EXTRA_INPUTS)
     from tentarl.envs.gym_env import NavigationGymEnv
     from tentarl.training.config import recipe_config
-    from tentarl.evaluation.cli import evaluate
-    from tentarl.export import export_policy
-    from tentarl.models import PolicySpec
-    from tentarl.training import load_checkpoint, load_config, train
 
-    run = tmp_path / "run"
-    train(load_config(["recipe=tentabot_fc", "curriculum.stages=[t0d]", "observation.walkers=3", "total_frames=32",
-                       *TINY]), output_dir=run)
-    state = load_checkpoint(run / "checkpoint.pt")
-    spec = PolicySpec.from_plain(state["policy_spec"])
-    assert spec.vector_keys == ("target", "previous_action", "walkers") and spec.input_shapes["walkers"] == [15]
-    out = evaluate([f"policy={run}", "maps=[t0d]", "episodes=1", "max_steps=3", "plots=false",
-                    f"output_dir={tmp_path / 'eval'}"])
-    assert out is not None
-    written = export_policy(str(run), output_dir=tmp_path / "export", onnx=None)
-    policy = torch.jit.load(written["torchscript"])
-    net = spec.make_policy_net()
-    net.load_state_dict(state["policy"])
-    inputs = tuple(torch.rand(2, *spec.input_shapes[k], generator=torch.Generator().manual_seed(i))
-                   for i, k in enumerate(spec.in_keys))
-    with torch.no_grad():
-        torch.testing.assert_close(policy(*inputs)[1], net(*inputs))
-    # the gym env's box: positions within the range, velocities unbounded, the slot flag 0/1
+    # positions within the range, velocities unbounded, the slot flag 0/1
     gym = NavigationGymEnv(map="t0d", recipe=recipe_config("tentabot_fc", overrides=["observation.walkers=3"]),
                            observation="dict", seed=0)
     box = gym.observation_space["walkers"]

@@ -78,20 +78,26 @@ def test_the_policy_env_stacks_the_sectors_of_its_own_lidar():
     env.close()
 
 
-def test_a_surround_policy_trains_evaluates_and_exports(tmp_path):
+# an input beside the paper's: the all-round sectors, and the walkers (observation.walkers, a
+# perfect people tracker's output; tests/test_privileged_critic.py has its geometry)
+EXTRA_INPUTS = [("observation.surround_sectors=8", "surround", 5 * 8, "t0s"), ("observation.walkers=3", "walkers", 15, "t0d")]
+
+
+@pytest.mark.parametrize(("override", "key", "size", "map_name"), EXTRA_INPUTS, ids=[k for _, k, _, _ in EXTRA_INPUTS])
+def test_a_policy_with_an_extra_input_trains_evaluates_and_exports(tmp_path, override, key, size, map_name):
     from tentarl.evaluation.cli import evaluate
     from tentarl.export import export_policy
     from tentarl.models import PolicySpec
     from tentarl.training import load_checkpoint, load_config, train
 
     run = tmp_path / "run"
-    train(load_config(["recipe=tentabot_fc", "observation.surround_sectors=8", "total_frames=32", *TINY]),
+    train(load_config(["recipe=tentabot_fc", override, f"curriculum.stages=[{map_name}]", "total_frames=32", *TINY]),
           output_dir=run)
     state = load_checkpoint(run / "checkpoint.pt")
     spec = PolicySpec.from_plain(state["policy_spec"])
-    assert spec.vector_keys == ("target", "previous_action", "surround")
-    assert spec.input_shapes["surround"] == [5 * 8] and spec.vector_dim == 2 + 2 + 40
-    out = evaluate([f"policy={run}", "maps=[t0s]", "episodes=1", "max_steps=3", "plots=false",
+    assert spec.vector_keys == ("target", "previous_action", key)
+    assert spec.input_shapes[key] == [size] and spec.vector_dim == 2 + 2 + size
+    out = evaluate([f"policy={run}", f"maps=[{map_name}]", "episodes=1", "max_steps=3", "plots=false",
                     f"output_dir={tmp_path / 'eval'}"])
     assert out is not None
     from tentarl.export import onnx_available
@@ -110,7 +116,7 @@ def test_a_surround_policy_trains_evaluates_and_exports(tmp_path):
         ort = pytest.importorskip("onnxruntime")
         session = ort.InferenceSession(written["onnx"], providers=["CPUExecutionProvider"])
         names = [i.name for i in session.get_inputs()]
-        assert names == ["frames", "target", "previous_action", "surround"]
+        assert names == ["frames", "target", "previous_action", key]
         _, onnx_logits = session.run(None, {n: x.numpy() for n, x in zip(names, inputs)})
         torch.testing.assert_close(torch.from_numpy(onnx_logits), expected, rtol=1e-4, atol=1e-4)
     # a spec whose vectors disagree with its observation is refused
