@@ -59,6 +59,8 @@ def test_bad_input_is_named():
         WalkersInRobotFrame(slots=2, max_distance=0.0)
     with pytest.raises(ValueError, match="observation.critic_walkers: must be an int >= 0"):
         ObservationConfig(critic_walkers=-1)
+    with pytest.raises(ValueError, match="critic_walkers=6 with observation.walkers=6"):
+        ObservationConfig(critic_walkers=6, walkers=6)
     with pytest.raises(ValueError, match=r"pedestrians must be \[..., P, 4\].*\(1, 2, 3\)"):
         walkers_in_robot_frame(torch.zeros(1, 3), torch.zeros(1, 2), torch.zeros(1, 2, 3),
                                torch.ones(1, 2, dtype=torch.bool), slots=1, max_distance=1.0)

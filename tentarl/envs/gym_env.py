@@ -148,7 +148,7 @@ class NavigationGymEnv(gym.Env):
         return diag
 
     def _policy_boxes(self) -> dict[str, spaces.Box]:
-        from tentarl.transforms import FRAMES_KEY, SURROUND_KEY, WALKER_FEATURES, WALKER_RANGE, WALKERS_KEY
+        from tentarl.transforms import FRAMES_KEY, SURROUND_KEY, WALKER_FEATURES, WALKERS_KEY, walker_bounds
 
         spec = self._env.observation_spec
         boxes = {}
@@ -161,9 +161,7 @@ class NavigationGymEnv(gym.Env):
                 elif key == "target":  # (distance, bearing)
                     bounds = np.array([0.0, -math.pi]), np.array([self._map_diagonal(), math.pi])
                 elif key == WALKERS_KEY:  # per slot (x, y) within the range, (vx, vy) unbounded, present 0/1
-                    slots = shape[0] // len(WALKER_FEATURES)
-                    bounds = (np.tile([-WALKER_RANGE, -WALKER_RANGE, -np.inf, -np.inf, 0.0], slots),
-                              np.tile([WALKER_RANGE, WALKER_RANGE, np.inf, np.inf, 1.0], slots))
+                    bounds = tuple(b.numpy() for b in walker_bounds(shape[0] // len(WALKER_FEATURES)))
                 elif key == "previous_action":  # a row of the action table
                     table = self._base.primitives.actions.double().numpy()
                     bounds = table.min(axis=0), table.max(axis=0)

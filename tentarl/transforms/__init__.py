@@ -15,7 +15,8 @@ from tentarl.transforms.laser import (LaserImage, LaserRings, LaserScan, LaserSe
 from tentarl.transforms.occupancy import OccupancyEncoder, sensor_keys
 from tentarl.transforms.pipeline import (CRITIC_WALKERS_KEY, FRAMES_KEY, OBSERVATION_KINDS, SURROUND_KEY, VECTOR_KEYS,
                                          WALKERS_KEY, ObservationConfig, build_observation_transforms)
-from tentarl.transforms.privileged import WALKER_FEATURES, WALKER_RANGE, WalkersInRobotFrame, walkers_in_robot_frame
+from tentarl.transforms.privileged import (WALKER_FEATURES, WALKER_RANGE, WalkersInRobotFrame, walker_bounds,
+                                          walkers_in_robot_frame)
 from tentarl.transforms.robot_state import PreviousAction, TargetObservation, goal_in_robot_frame
 
 __all__ = [
@@ -46,6 +47,7 @@ __all__ = [
     "ring_edges",
     "WalkersInRobotFrame",
     "walkers_in_robot_frame",
+    "walker_bounds",
     "WALKER_FEATURES",
     "WALKER_RANGE",
 ]

@@ -111,13 +111,13 @@ class ObservationConfig:
         self.sensors = tuple(self.sensors)
         if self.subgoal is not None and not self.subgoal > 0:
             raise ValueError(f"observation.subgoal: must be a positive distance (m) or null, got {self.subgoal!r}")
-        if isinstance(self.surround_sectors, bool) or not isinstance(self.surround_sectors, int) \
-                or self.surround_sectors < 0:
-            raise ValueError(f"observation.surround_sectors: must be an int >= 0 (0: none), got {self.surround_sectors!r}")
-        for name in ("critic_walkers", "walkers"):
+        for name in ("surround_sectors", "critic_walkers", "walkers"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise ValueError(f"observation.{name}: must be an int >= 0 (0: none), got {v!r}")
+        if self.critic_walkers and self.walkers:
+            raise ValueError(f"observation.critic_walkers={self.critic_walkers} with observation.walkers={self.walkers}: "
+                             "a policy that reads the walkers already gives them to the critic; set one of the two")
 
     @property
     def vector_keys(self) -> tuple[str, ...]:

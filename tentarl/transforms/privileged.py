@@ -19,13 +19,27 @@ from torchrl.envs.transforms import Transform
 
 from tentarl.transforms._utils import leaf_spec, unbounded_like
 
-__all__ = ["WalkersInRobotFrame", "walkers_in_robot_frame", "WALKER_FEATURES", "WALKER_RANGE"]
+__all__ = ["WalkersInRobotFrame", "walkers_in_robot_frame", "walker_bounds", "WALKER_FEATURES", "WALKER_RANGE"]
 
 #: the values per walker slot: position (x, y) and velocity relative to the robot (vx, vy),
 #: both in the robot frame, then 1 for a walker in the slot, 0 for an empty slot
 WALKER_FEATURES = ("x", "y", "vx", "vy", "present")
 #: walkers farther than this from the robot's centre (m) leave their slot empty
 WALKER_RANGE = 6.0
+
+
+def walker_bounds(slots: int, *, max_distance: float = WALKER_RANGE) -> tuple[torch.Tensor, torch.Tensor]:
+    """Per-value ``(low, high)`` of ``slots`` flat slots: positions within the range, velocities unbounded.
+
+    Examples:
+        >>> from tentarl.transforms.privileged import walker_bounds
+        >>> low, high = walker_bounds(1)
+        >>> low.tolist(), high.tolist()
+        ([-6.0, -6.0, -inf, -inf, 0.0], [6.0, 6.0, inf, inf, 1.0])
+    """
+    low = torch.tensor([-max_distance, -max_distance, -math.inf, -math.inf, 0.0], dtype=torch.float64)
+    high = torch.tensor([max_distance, max_distance, math.inf, math.inf, 1.0], dtype=torch.float64)
+    return low.repeat(slots), high.repeat(slots)
 
 
 def walkers_in_robot_frame(robot_pose: torch.Tensor, robot_velocity: torch.Tensor, pedestrians: torch.Tensor,
