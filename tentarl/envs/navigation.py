@@ -32,7 +32,8 @@ Output keys (all float32 unless said; positions in each map's own frame unless "
 
 - ``("sensors", "lidar_ranges")`` [N, B] m (+inf no return, nan dropped or closer than
   ``range_min``); ``("sensors", "lidar_points")`` [N, B, 3] in R; ``("sensors", "lidar_valid")``
-  [N, B] bool; ``("sensors", "depth_points")`` [N, D, 3] in R; ``("sensors", "depth_valid")``
+  [N, B] bool; ``("sensors", "lidar_pedestrian")`` [N, B] bool (a valid return off a walker, as a
+  perfect people classifier would mark it); ``("sensors", "depth_points")`` [N, D, 3] in R; ``("sensors", "depth_valid")``
   [N, D] bool (floor points z <= 0.05 m are not valid). Invalid points are zeros.
 - ``"robot_pose"`` [N, 3] (x, y, yaw in [-pi, pi)); ``"robot_velocity"`` [N, 2] measured (v, w);
   ``"goal"`` [N, 2]; ``"pedestrians"`` [N, P, 4] (x, y, vx, vy; inactive rows zero);
@@ -280,6 +281,7 @@ class NavigationEnv(EnvBase):
             lidar_ranges=Unbounded(shape=(n, b), device=dev),
             lidar_points=Unbounded(shape=(n, b, 3), device=dev),
             lidar_valid=_bool_spec((n, b), dev),
+            lidar_pedestrian=_bool_spec((n, b), dev),
             depth_points=Unbounded(shape=(n, d, 3), device=dev),
             depth_valid=_bool_spec((n, d), dev),
             shape=(n,),
@@ -382,6 +384,7 @@ class NavigationEnv(EnvBase):
             "lidar_ranges": reading.ranges,
             "lidar_points": reading.points,
             "lidar_valid": reading.valid,
+            "lidar_pedestrian": on_pedestrian.to(reading.valid.device) & reading.valid,
             "closest_any": reading.true_ranges.amin(dim=-1),
             "closest_obstacle": torch.where(on_pedestrian, math.inf, reading.true_ranges).amin(dim=-1),
             "closest_pedestrian_range": torch.where(on_pedestrian, reading.true_ranges, math.inf).amin(dim=-1),
@@ -435,6 +438,7 @@ class NavigationEnv(EnvBase):
                         "lidar_ranges": sensed["lidar_ranges"].to(f32),
                         "lidar_points": sensed["lidar_points"].to(f32),
                         "lidar_valid": sensed["lidar_valid"],
+                        "lidar_pedestrian": sensed["lidar_pedestrian"],
                         "depth_points": sensed["depth_points"].to(f32),
                         "depth_valid": sensed["depth_valid"],
                     },

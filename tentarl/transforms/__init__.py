@@ -14,10 +14,11 @@ from tentarl.transforms.laser import (LaserImage, LaserRings, LaserScan, LaserSe
                                       normalize_scan, ring_edges, sector_ranges)
 from tentarl.transforms.occupancy import OccupancyEncoder, sensor_keys
 from tentarl.transforms.pipeline import (CRITIC_WALKERS_KEY, FRAMES_KEY, OBSERVATION_KINDS, SURROUND_KEY, VECTOR_KEYS,
-                                         WALKERS_KEY, ObservationConfig, build_observation_transforms)
+                                         WALKER_SOURCES, WALKERS_KEY, ObservationConfig, build_observation_transforms)
 from tentarl.transforms.privileged import (WALKER_FEATURES, WALKER_RANGE, WalkersInRobotFrame, walker_bounds,
                                           walkers_in_robot_frame)
 from tentarl.transforms.robot_state import PreviousAction, TargetObservation, goal_in_robot_frame
+from tentarl.transforms.tracking import TrackedWalkers, detect_walkers
 
 __all__ = [
     "LAYOUTS",
@@ -50,4 +51,7 @@ __all__ = [
     "walker_bounds",
     "WALKER_FEATURES",
     "WALKER_RANGE",
+    "WALKER_SOURCES",
+    "TrackedWalkers",
+    "detect_walkers",
 ]

@@ -13,9 +13,10 @@ from tentarl.transforms.laser import LaserImage, LaserRings, LaserScan, LaserSec
 from tentarl.transforms.occupancy import OccupancyEncoder
 from tentarl.transforms.privileged import WalkersInRobotFrame
 from tentarl.transforms.robot_state import PreviousAction, TargetObservation
+from tentarl.transforms.tracking import TrackedWalkers
 
 __all__ = ["ObservationConfig", "OBSERVATION_KINDS", "build_observation_transforms", "FRAMES_KEY", "VECTOR_KEYS",
-           "SURROUND_KEY", "CRITIC_WALKERS_KEY", "WALKERS_KEY"]
+           "SURROUND_KEY", "CRITIC_WALKERS_KEY", "WALKERS_KEY", "WALKER_SOURCES"]
 
 OBSERVATION_KINDS = ("tentabot", "laser", "laser_image", "laser_rings")
 #: the key of the stacked observation every network reads
@@ -28,6 +29,8 @@ SURROUND_KEY = "surround"
 CRITIC_WALKERS_KEY = "critic_walkers"
 #: the nearest walkers in the robot frame, read by the policy when ``walkers > 0``
 WALKERS_KEY = "walkers"
+#: where the policy's walkers come from: the env's ground truth, or a tracker over the LiDAR
+WALKER_SOURCES = ("truth", "lidar")
 
 
 @dataclass(kw_only=True)
@@ -63,6 +66,10 @@ class ObservationConfig:
             vector input, ``"walkers"``, as a perfect people tracker would give it: not the
             paper's observation, and a robot running such a policy needs a tracker. It bounds
             what knowing the walkers' motion buys. ``0``: not read (the paper).
+        walkers_source: where ``walkers`` comes from: ``"truth"`` (the env's ground truth) or
+            ``"lidar"`` (:class:`~tentarl.transforms.tracking.TrackedWalkers`: estimated from the
+            robot's LiDAR returns, seen only where its beams reach, velocities from successive
+            positions; given which returns are walkers and whose).
 
     Examples:
         >>> from tentarl.transforms import ObservationConfig
@@ -92,6 +99,7 @@ class ObservationConfig:
     surround_sectors: int = 0
     critic_walkers: int = 0
     walkers: int = 0
+    walkers_source: str = "truth"
 
     def __post_init__(self) -> None:
         if self.kind not in OBSERVATION_KINDS:
@@ -115,6 +123,11 @@ class ObservationConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise ValueError(f"observation.{name}: must be an int >= 0 (0: none), got {v!r}")
+        if self.walkers_source not in WALKER_SOURCES:
+            raise ValueError(f"observation.walkers_source: unknown {self.walkers_source!r}; known: {list(WALKER_SOURCES)}")
+        if self.walkers_source != "truth" and not self.walkers:
+            raise ValueError(f"observation.walkers_source={self.walkers_source!r} with observation.walkers=0: "
+                             "set the walkers the policy reads (observation.walkers > 0)")
         if self.critic_walkers and self.walkers:
             raise ValueError(f"observation.critic_walkers={self.critic_walkers} with observation.walkers={self.walkers}: "
                              "a policy that reads the walkers already gives them to the critic; set one of the two")
@@ -171,7 +184,7 @@ def _raw_sensor_keys(env) -> list:
     spec = getattr(env, "observation_spec", None)
     if spec is None or "sensors" not in spec.keys():
         return [("sensors", "lidar_ranges"), ("sensors", "lidar_points"), ("sensors", "lidar_valid"),
-                ("sensors", "depth_points"), ("sensors", "depth_valid")]
+                ("sensors", "lidar_pedestrian"), ("sensors", "depth_points"), ("sensors", "depth_valid")]
     return [("sensors", *((k,) if isinstance(k, str) else k)) for k in spec["sensors"].keys(True, True)]
 
 
@@ -247,7 +260,15 @@ def build_observation_transforms(config: ObservationConfig, env, *, robot: str |
         transforms.append(TargetObservation())
     if config.critic_walkers:
         transforms.append(WalkersInRobotFrame(slots=config.critic_walkers, out_key=CRITIC_WALKERS_KEY))
-    if config.walkers:
+    if config.walkers and config.walkers_source == "lidar":
+        pedestrians = getattr(env, "pedestrian_sim", None)
+        if pedestrians is None or getattr(env, "config", None) is None:
+            raise ValueError("observation.walkers_source='lidar' needs the navigation env (env.pedestrian_sim for the "
+                             "walkers' body radius, env.config.action_duration for the step time)")
+        transforms.append(TrackedWalkers(slots=config.walkers, lidar_origin=_lidar_origin(env),
+                                         body_radius=pedestrians.radius, step_time=env.config.action_duration,
+                                         out_key=WALKERS_KEY))
+    elif config.walkers:
         transforms.append(WalkersInRobotFrame(slots=config.walkers, out_key=WALKERS_KEY))
     prims = env.primitives
     transforms.append(PreviousAction(prims.actions, rest_index=prims.rest_action_index))
