@@ -80,10 +80,12 @@ def test_the_policy_env_stacks_the_sectors_of_its_own_lidar():
 
 # an input beside the paper's: the all-round sectors, and the walkers (observation.walkers, a
 # perfect people tracker's output; tests/test_privileged_critic.py has its geometry)
-EXTRA_INPUTS = [("observation.surround_sectors=8", "surround", 5 * 8, "t0s"), ("observation.walkers=3", "walkers", 15, "t0d")]
+EXTRA_INPUTS = [("observation.surround_sectors=8", "surround", 5 * 8, "t0s"), ("observation.walkers=3", "walkers", 15, "t0d"),
+                ("observation.walkers=3 observation.walkers_source=lidar", "walkers", 15, "t0d")]
 
 
-@pytest.mark.parametrize(("override", "key", "size", "map_name"), EXTRA_INPUTS, ids=[k for _, k, _, _ in EXTRA_INPUTS])
+@pytest.mark.parametrize(("override", "key", "size", "map_name"), EXTRA_INPUTS,
+                         ids=["surround", "walkers", "tracked_walkers"])
 def test_a_policy_with_an_extra_input_trains_evaluates_and_exports(tmp_path, override, key, size, map_name):
     from tentarl.evaluation.cli import evaluate
     from tentarl.export import export_policy
@@ -91,10 +93,12 @@ def test_a_policy_with_an_extra_input_trains_evaluates_and_exports(tmp_path, ove
     from tentarl.training import load_checkpoint, load_config, train
 
     run = tmp_path / "run"
-    train(load_config(["recipe=tentabot_fc", override, f"curriculum.stages=[{map_name}]", "total_frames=32", *TINY]),
-          output_dir=run)
+    config = load_config(["recipe=tentabot_fc", *override.split(), f"curriculum.stages=[{map_name}]", "total_frames=32",
+                          *TINY])
+    train(config, output_dir=run)
     state = load_checkpoint(run / "checkpoint.pt")
     spec = PolicySpec.from_plain(state["policy_spec"])
+    assert spec.observation == config.observation  # what evaluation and export rebuild the inputs from
     assert spec.vector_keys == ("target", "previous_action", key)
     assert spec.input_shapes[key] == [size] and spec.vector_dim == 2 + 2 + size
     out = evaluate([f"policy={run}", f"maps=[{map_name}]", "episodes=1", "max_steps=3", "plots=false",
