@@ -84,10 +84,10 @@ def detect_walkers(points: torch.Tensor, on_walker: torch.Tensor, robot_pose: to
     local = points[..., :2].to(dtype)
     world = torch.stack([pose[..., 0:1] + cos * local[..., 0] - sin * local[..., 1],
                          pose[..., 1:2] + sin * local[..., 0] + cos * local[..., 1]], -1)  # [..., B, 2]
-    gap = (world[..., :, None, :] - pedestrians[..., None, :, :2]).norm(dim=-1)  # [..., B, P]
-    gap = torch.where(active[..., None, :], gap, math.inf)
-    nearest, owner = gap.min(dim=-1)  # [..., B]
-    on = (on_walker & (nearest <= gate)).to(dtype)
+    offset = world[..., :, None, :] - pedestrians[..., None, :, :2]  # [..., B, P, 2]
+    gap2 = torch.where(active[..., None, :], offset.square().sum(-1), math.inf)  # squared, [..., B, P]
+    nearest2, owner = gap2.min(dim=-1)  # [..., B]
+    on = (on_walker & (nearest2 <= gate * gate)).to(dtype)
     hits = torch.zeros_like(centres[..., 0]).scatter_add_(-1, owner, on)  # returns per walker
     sums = torch.zeros_like(centres).scatter_add_(-2, owner[..., None].expand(*owner.shape, 2), local * on[..., None])
     mean = sums / hits.clamp(min=1)[..., None]  # in R
