@@ -96,6 +96,13 @@ def walkers_in_robot_frame(robot_pose: torch.Tensor, robot_velocity: torch.Tenso
     return out
 
 
+def add_walker_slots_spec(observation_spec: Composite, key, slots: int) -> Composite:
+    """Adds ``key``: ``slots`` flat walker slots ``[*batch, slots * 5]`` with the walkers' dtype and device."""
+    spec = leaf_spec(observation_spec, "pedestrians")
+    observation_spec[key] = unbounded_like(spec, (*observation_spec.shape, slots * len(WALKER_FEATURES)))
+    return observation_spec
+
+
 class WalkersInRobotFrame(Transform):
     """Writes the nearest walkers' positions and velocities in the robot frame, flat ``[*batch, slots * 5]``.
 
@@ -147,10 +154,7 @@ class WalkersInRobotFrame(Transform):
         return self._call(tensordict_reset)
 
     def transform_observation_spec(self, observation_spec: Composite) -> Composite:
-        spec = leaf_spec(observation_spec, "pedestrians")
-        observation_spec[self.out_keys[0]] = unbounded_like(
-            spec, (*observation_spec.shape, self.slots * len(WALKER_FEATURES)))
-        return observation_spec
+        return add_walker_slots_spec(observation_spec, self.out_keys[0], self.slots)
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(slots={self.slots}, max_distance={self.max_distance}, out_key={self.out_keys[0]!r})"

@@ -30,8 +30,8 @@ from tensordict import TensorDictBase
 from torchrl.data import Composite
 from torchrl.envs.transforms import Transform
 
-from tentarl.transforms._utils import leaf_spec, reset_mask, unbounded_like
-from tentarl.transforms.privileged import WALKER_FEATURES, WALKER_RANGE, walkers_in_robot_frame
+from tentarl.transforms._utils import reset_mask
+from tentarl.transforms.privileged import WALKER_RANGE, add_walker_slots_spec, walkers_in_robot_frame
 
 __all__ = ["TrackedWalkers", "detect_walkers"]
 
@@ -232,10 +232,7 @@ class TrackedWalkers(Transform):
                            "data (stored rollouts already hold its output)")
 
     def transform_observation_spec(self, observation_spec: Composite) -> Composite:
-        spec = leaf_spec(observation_spec, "pedestrians")
-        observation_spec[self.out_keys[0]] = unbounded_like(
-            spec, (*observation_spec.shape, self.slots * len(WALKER_FEATURES)))
-        return observation_spec
+        return add_walker_slots_spec(observation_spec, self.out_keys[0], self.slots)
 
     def __repr__(self) -> str:
         return (f"{type(self).__name__}(slots={self.slots}, hold_steps={self.hold_steps}, smoothing={self.smoothing}, "
