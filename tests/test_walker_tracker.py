@@ -179,3 +179,34 @@ def test_protocol_worlds_patrol_surround_caution_tracked_changes_only_the_walker
     walkers = load_config(["recipe=tentabot_1dcnn_fc", "protocol=worlds_patrol_surround_caution_walkers"])
     assert tracked == dataclasses.replace(walkers, protocol_name="worlds_patrol_surround_caution_tracked",
                                           observation=dataclasses.replace(walkers.observation, walkers_source="lidar"))
+
+
+def test_a_walkers_policy_is_evaluated_on_the_tracker_it_did_not_train_with(tmp_path, capsys):
+    import json
+
+    from tentarl.evaluation.cli import evaluate
+    from tentarl.evaluation.policies import resolve_policy
+    from tentarl.training import load_config, train
+
+    tiny = ["ppo.num_envs=2", "ppo.frames_per_batch=16", "ppo.minibatch_size=8", "ppo.epochs=1", "progress=false",
+            "total_frames=16", "curriculum.stages=[t0d]"]
+    run = tmp_path / "walkers"
+    train(load_config(["recipe=tentabot_fc", "observation.walkers=3", *tiny]), output_dir=run)  # the ground truth
+    source = resolve_policy(str(run))
+    source.use_walkers_source("lidar")
+    env = source.make_env("t0d", num_envs=1, seed=0)
+    assert [type(t).__name__ for t in env.transform].count("TrackedWalkers") == 1
+    env.close()
+    out = tmp_path / "eval"
+    evaluate([f"policy={run}", "walkers_source=lidar", "maps=[t0d]", "episodes=1", "max_steps=3", "plots=false",
+              f"output_dir={out}"])
+    assert json.loads((out / "config.json").read_text())["walkers_source"] == "lidar"
+    # a policy that reads no walkers, a planner and an unknown source are refused, naming the value
+    plain = tmp_path / "plain"
+    train(load_config(["recipe=tentabot_fc", *tiny]), output_dir=plain)
+    for args, message in (([f"policy={plain}"], "reads no walkers"), (["policy=dwa"], "is for learned policies"),
+                          ([f"policy={run}", "walkers_source=radar"], "walkers_source: unknown 'radar'")):
+        with pytest.raises(SystemExit) as stop:
+            evaluate([*args, *(["walkers_source=lidar"] if "walkers_source=radar" not in args else []),
+                      "maps=[t0d]", "episodes=1", "max_steps=3", "plots=false", f"output_dir={tmp_path / 'bad'}"])
+        assert stop.value.code == 2 and message in capsys.readouterr().err

@@ -56,6 +56,8 @@ def run_evaluation(config: Any, *, echo: Any = print) -> dict[str, Any]:
                             robot=config.robot)
     source.env_config = config.env_config
     source.subgoal = config.subgoal
+    if config.walkers_source is not None:
+        source.use_walkers_source(config.walkers_source)
     if config.label is not None:
         source.name = config.label
     safe = source.name.replace("pretrained:", "pretrained-").replace("/", "_")

@@ -64,6 +64,10 @@ class EvalConfig:
         robot: planners and the oracle: the robot they drive (a shipped name such as
             ``turtlebot3_reverse``, or a robot YAML path; ``None``: ``turtlebot3``). A learned
             policy drives the robot of its checkpoint, so ``robot=`` is refused for one.
+        walkers_source: learned policies that read walkers (``observation.walkers``): where their
+            walkers come from in this evaluation, ``"truth"`` or ``"lidar"`` (the tracker,
+            :class:`~tentarl.transforms.tracking.TrackedWalkers`), whatever they trained with;
+            ``None``: as trained.
 
     Examples:
         >>> from tentarl.evaluation.config import EvalConfig
@@ -91,6 +95,7 @@ class EvalConfig:
     families: tuple[str, ...] | None = None
     maps_at_once: int = 1
     robot: str | None = None
+    walkers_source: str | None = None
 
     def __post_init__(self) -> None:
         if not self.policy:
@@ -142,6 +147,14 @@ class EvalConfig:
 
         from tentarl.evaluation.oracle import ORACLE_UNICYCLE, ORACLES, check_forward_only, check_oracle_env_config
 
+        if self.walkers_source is not None:
+            from tentarl.transforms import WALKER_SOURCES
+
+            if self.walkers_source not in WALKER_SOURCES:
+                raise ValueError(f"walkers_source: unknown {self.walkers_source!r}; known: {list(WALKER_SOURCES)}")
+            if self.policy in PLANNERS or self.policy in ORACLES:
+                raise ValueError(f"walkers_source={self.walkers_source!r} is for learned policies that read walkers; "
+                                 f"policy={self.policy!r} is not one")
         if self.policy in ORACLES:
             check_oracle_env_config(self.env)
         if self.robot is not None:

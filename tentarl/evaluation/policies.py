@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from tentarl.evaluation.oracle import ORACLES
@@ -149,6 +149,17 @@ class PolicySource:
         except ValueError as err:
             raise CheckpointError(f"checkpoint {self.checkpoint!r}: {err}") from None
         return env
+
+    def use_walkers_source(self, walkers_source: str) -> None:
+        """Runs a checkpoint that reads walkers on another source of them (``observation.walkers_source``).
+
+        Raises:
+            CheckpointError: the policy is no checkpoint, or its policy reads no walkers.
+        """
+        if self.spec is None or not self.spec.observation.walkers:
+            raise CheckpointError(f"walkers_source={walkers_source!r}: policy {self.name!r} reads no walkers "
+                                  "(a checkpoint trained with observation.walkers > 0 does)")
+        self.spec = replace(self.spec, observation=replace(self.spec.observation, walkers_source=walkers_source))
 
     def make_policy(self, env: Any):
         """The policy module for ``env`` (built by :meth:`make_env`).
