@@ -7,13 +7,21 @@ two scatter-adds, the track update, then the same top-k), on synthetic frames wh
 tenth of the returns fall on walkers. Both are one tensor program over all worlds; no Python
 loop over worlds, walkers or beams.
 
+``--accuracy`` measures instead what the tracker gets right in the real env: on generated worlds
+(``--worlds``, each with ``--envs`` worlds driven by random actions for ``--steps`` steps), of
+the walkers within the LiDAR's range, the share it tracks (a tracked slot within 0.5 m of the
+walker), the median and 90th-percentile errors of their positions and velocities, and the share
+of tracked slots with no walker within 0.5 m.
+
 Usage:
     python benchmarks/bench_walkers.py [--sizes 16 64 256] [--walkers 10 30] [--beams 360] [--device cpu]
+    python benchmarks/bench_walkers.py --accuracy [--worlds corridor/1000015@1 crowd/1000019@1] [--steps 150]
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import time
 
 import torch
@@ -45,6 +53,45 @@ def timed(fn, td: TensorDict, device: str, repeats: int) -> float:
     return (time.perf_counter() - tic) / repeats * 1e3
 
 
+def accuracy(world: str, *, envs: int, steps: int, slots: int, seed: int) -> dict[str, float]:
+    """What the tracker gets right on one generated world (see the module docstring)."""
+    from tentarl.envs import make_env
+    from tentarl.training.config import recipe_config
+    from tentarl.transforms import walkers_in_robot_frame
+
+    cfg = recipe_config("tentabot_fc", overrides=[f"observation.walkers={slots}", "observation.walkers_source=lidar"])
+    env = make_env(map=world, num_envs=envs, seed=seed, recipe=cfg)
+    reach = env.lidar.range_max
+    gen = torch.Generator().manual_seed(seed)
+    td = env.reset()
+    found, in_range, false, tracked, pos_err, vel_err = 0, 0, 0, 0, [], []
+    for _ in range(steps):
+        td.set("action", torch.randint(0, env.primitives.num_trajectories, (envs,), generator=gen))
+        td = env.step_and_maybe_reset(td)[1]
+        est = td["walkers"].view(envs, slots, 5)
+        truth = walkers_in_robot_frame(td["robot_pose"], td["robot_velocity"], td["pedestrians"],
+                                       td["pedestrians_active"], slots=td["pedestrians"].shape[1], max_distance=reach)
+        has_est, has_truth = est[..., 4] > 0, truth[..., 4] > 0
+        gap = (truth[:, :, None, :2] - est[:, None, :, :2]).norm(dim=-1)  # [N, truth, est]
+        gap = torch.where(has_truth[:, :, None] & has_est[:, None, :], gap, float("inf"))
+        best, which = gap.min(dim=-1)  # per true walker: the nearest tracked slot
+        hit = best <= 0.5
+        in_range += int(has_truth.sum())
+        found += int(hit.sum())
+        pos_err.append(best[hit])
+        matched = torch.gather(est[..., 2:4], 1, which[..., None].expand(-1, -1, 2))
+        vel_err.append((matched - truth[..., 2:4]).norm(dim=-1)[hit])
+        tracked += int(has_est.sum())
+        false += int((has_est & (gap.min(dim=1).values > 0.5)).sum())
+    env.close()
+    pos, vel = torch.cat(pos_err), torch.cat(vel_err)
+    q = torch.tensor([0.5, 0.9])
+    return {"world": world, "walkers in range": in_range, "tracked": found / max(in_range, 1),
+            "position error (m), median / p90": tuple(torch.quantile(pos, q).tolist()) if pos.numel() else (math.nan,) * 2,
+            "velocity error (m/s), median / p90": tuple(torch.quantile(vel, q).tolist()) if vel.numel() else (math.nan,) * 2,
+            "false tracks": false / max(tracked, 1)}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[16, 64, 256])
@@ -53,7 +100,22 @@ def main() -> None:
     parser.add_argument("--slots", type=int, default=6)
     parser.add_argument("--repeats", type=int, default=50)
     parser.add_argument("--device", default="cpu")
+    parser.add_argument("--accuracy", action="store_true", help="the tracker against the truth in the env")
+    parser.add_argument("--worlds", nargs="+", default=["corridor/1000015@1", "office/1000011@1", "crowd/1000019@1"])
+    parser.add_argument("--envs", type=int, default=4)
+    parser.add_argument("--steps", type=int, default=150)
     args = parser.parse_args()
+    if args.accuracy:
+        print(f"LiDAR tracker against the truth: {args.envs} worlds x {args.steps} random-action steps per world name")
+        print("| world | walkers in range (walker-steps) | tracked | position error (m), median / p90 | "
+              "velocity error (m/s), median / p90 | false tracks |")
+        print("|---|---|---|---|---|---|")
+        for world in args.worlds:
+            r = accuracy(world, envs=args.envs, steps=args.steps, slots=args.slots, seed=0)
+            p, v = r["position error (m), median / p90"], r["velocity error (m/s), median / p90"]
+            print(f"| {world} | {r['walkers in range']} | {r['tracked']:.2f} | {p[0]:.3f} / {p[1]:.3f} | "
+                  f"{v[0]:.3f} / {v[1]:.3f} | {r['false tracks']:.3f} |")
+        return
     gen = torch.Generator().manual_seed(0)
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, device {args.device}, "
           f"{args.beams} beams, {args.slots} slots")
