@@ -62,10 +62,12 @@ def onnx_available() -> bool:
 
 
 class DeployedPolicy(nn.Module):
-    """Greedy policy: ``(frames, target, previous_action[, surround]) -> (action index, logits)``.
+    """Greedy policy: ``(frames, target, previous_action[, vector_3[, vector_4]]) -> (action index, logits)``.
 
-    The inputs after the frames are the spec's ``vector_keys`` in order; ``surround`` only for an
-    observation with ``surround_sectors``.
+    The inputs after the frames are the spec's ``vector_keys`` in order: ``target`` and
+    ``previous_action``, then the optional ones (``surround`` with ``surround_sectors``, then
+    ``walkers`` with ``walkers``), passed as ``vector_3`` and ``vector_4`` (the ONNX export names
+    them by their keys).
 
     Examples:
         >>> import torch
@@ -82,10 +84,14 @@ class DeployedPolicy(nn.Module):
         self.policy = policy
 
     def forward(self, frames: torch.Tensor, target: torch.Tensor, previous_action: torch.Tensor,
-                surround: torch.Tensor | None = None):
+                vector_3: torch.Tensor | None = None, vector_4: torch.Tensor | None = None):
         # named inputs, not *vectors: the ONNX exporter maps dynamic axes onto argument names
-        vectors = (target, previous_action) if surround is None else (target, previous_action, surround)
-        logits = self.policy(frames, *vectors)
+        if vector_3 is None:
+            logits = self.policy(frames, target, previous_action)
+        elif vector_4 is None:
+            logits = self.policy(frames, target, previous_action, vector_3)
+        else:
+            logits = self.policy(frames, target, previous_action, vector_3, vector_4)
         return logits.argmax(dim=-1), logits
 
 

@@ -22,10 +22,11 @@ from tentarl.training.pretrained import list_pretrained
 
 #: the seven recipes, the earlier policies kept beside their world-trained successors, one
 #: trained with the eighth family (protocol worlds_patrol) and one with a costlier failure
-#: (protocol worlds_patrol_surround_caution)
+#: (protocol worlds_patrol_surround_caution), and one that reads the walkers from its LiDAR (protocol
+#: worlds_patrol_surround_caution_tracked)
 SHIPPED = ["laser_1dcnn_fc", "laser_1dcnn_fc_t0s", "laser_fc", "laser_fc_t0s", "laser_image_2dcnn_fc",
            "laser_image_2dcnn_fc_t0s", "laser_rings_2dcnn_fc", "laser_rings_2dcnn_fc_t0s", "tentabot_1dcnn_fc",
-           "tentabot_1dcnn_fc_caution", "tentabot_1dcnn_fc_paper_maps", "tentabot_2dcnn_fc", "tentabot_2dcnn_fc_t0s",
+           "tentabot_1dcnn_fc_caution", "tentabot_1dcnn_fc_paper_maps", "tentabot_1dcnn_fc_tracked", "tentabot_2dcnn_fc", "tentabot_2dcnn_fc_t0s",
            "tentabot_fc", "tentabot_fc_paper_maps", "tentabot_fc_worlds_patrol"]
 HAS_ORT = importlib.util.find_spec("onnxruntime") is not None and importlib.util.find_spec("onnx") is not None
 
@@ -98,7 +99,7 @@ def test_onnx_export_gives_the_eager_logits_in_onnxruntime(name, tmp_path):
     session = ort.InferenceSession(written["onnx"], providers=["CPUExecutionProvider"])
     for inputs in _input_sets(spec, rollout):
         eager = _eager_logits(actor, inputs)
-        feeds = dict(zip(("frames", "target", "previous_action"), (inputs[k].numpy() for k in spec.in_keys)))
+        feeds = dict(zip(("frames", *spec.vector_keys), (inputs[k].numpy() for k in spec.in_keys)))
         onnx_action, onnx_logits = session.run(["action", "logits"], feeds)
         torch.testing.assert_close(torch.from_numpy(onnx_logits), eager, rtol=1e-4, atol=1e-4)
         assert torch.equal(torch.from_numpy(onnx_action), eager.argmax(-1))
