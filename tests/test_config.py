@@ -64,7 +64,9 @@ def test_no_yaml_copy_of_the_defaults():
     (["ppo=turbo"], r"ppo/turbo"),
     (["recipe=nope"], r"recipe/nope"),
     (["robot=r2d2"], r"robot: unknown robot 'r2d2'; shipped: \[.*'turtlebot3', 'turtlebot3_reverse'\]"),
-    (["protocol=nope"], r"protocol/nope.*worlds worlds_patrol worlds_patrol_levels worlds_patrol_surround worlds_patrol_surround_caution worlds_patrol_surround_caution_critic worlds_patrol_surround_caution_walkers worlds_patrol_surround_reverse worlds_patrol_surround_space worlds_patrol_uniform worlds_social"),
+    (["protocol=nope"], r"protocol/nope.*Available options in 'protocol': " + " ".join(
+        sorted(p.name[:-len(".yaml")] for p in importlib.resources.files("tentarl.configs").joinpath("protocol").iterdir()
+               if p.name.endswith(".yaml")))),
 ])
 def test_type_key_and_range_errors_name_the_value(overrides, match):
     with pytest.raises(ConfigError, match=match):
