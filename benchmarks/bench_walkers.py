@@ -53,13 +53,13 @@ def timed(fn, td: TensorDict, device: str, repeats: int) -> float:
     return (time.perf_counter() - tic) / repeats * 1e3
 
 
-def accuracy(world: str, *, envs: int, steps: int, slots: int, seed: int) -> dict[str, float]:
+def accuracy(world: str, *, source: str, envs: int, steps: int, slots: int, seed: int) -> dict[str, float]:
     """What the tracker gets right on one generated world (see the module docstring)."""
     from tentarl.envs import make_env
     from tentarl.training.config import recipe_config
     from tentarl.transforms import walkers_in_robot_frame
 
-    cfg = recipe_config("tentabot_fc", overrides=[f"observation.walkers={slots}", "observation.walkers_source=lidar"])
+    cfg = recipe_config("tentabot_fc", overrides=[f"observation.walkers={slots}", f"observation.walkers_source={source}"])
     env = make_env(map=world, num_envs=envs, seed=seed, recipe=cfg)
     reach = env.lidar.range_max
     gen = torch.Generator().manual_seed(seed)
@@ -86,7 +86,7 @@ def accuracy(world: str, *, envs: int, steps: int, slots: int, seed: int) -> dic
     env.close()
     pos, vel = torch.cat(pos_err), torch.cat(vel_err)
     q = torch.tensor([0.5, 0.9])
-    return {"world": world, "walkers in range": in_range, "tracked": found / max(in_range, 1),
+    return {"world": world, "source": source, "walkers in range": in_range, "tracked": found / max(in_range, 1),
             "position error (m), median / p90": tuple(torch.quantile(pos, q).tolist()) if pos.numel() else (math.nan,) * 2,
             "velocity error (m/s), median / p90": tuple(torch.quantile(vel, q).tolist()) if vel.numel() else (math.nan,) * 2,
             "false tracks": false / max(tracked, 1)}
@@ -102,19 +102,21 @@ def main() -> None:
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--accuracy", action="store_true", help="the tracker against the truth in the env")
     parser.add_argument("--worlds", nargs="+", default=["corridor/1000015@1", "office/1000011@1", "crowd/1000019@1"])
+    parser.add_argument("--sources", nargs="+", default=["lidar", "lidar_map"], choices=["lidar", "lidar_map"])
     parser.add_argument("--envs", type=int, default=4)
     parser.add_argument("--steps", type=int, default=150)
     args = parser.parse_args()
     if args.accuracy:
         print(f"LiDAR tracker against the truth: {args.envs} worlds x {args.steps} random-action steps per world name")
-        print("| world | walkers in range (walker-steps) | tracked | position error (m), median / p90 | "
+        print("| world | walkers_source | walkers in range (walker-steps) | tracked | position error (m), median / p90 | "
               "velocity error (m/s), median / p90 | false tracks |")
-        print("|---|---|---|---|---|---|")
+        print("|---|---|---|---|---|---|---|")
         for world in args.worlds:
-            r = accuracy(world, envs=args.envs, steps=args.steps, slots=args.slots, seed=0)
-            p, v = r["position error (m), median / p90"], r["velocity error (m/s), median / p90"]
-            print(f"| {world} | {r['walkers in range']} | {r['tracked']:.2f} | {p[0]:.3f} / {p[1]:.3f} | "
-                  f"{v[0]:.3f} / {v[1]:.3f} | {r['false tracks']:.3f} |")
+            for source in args.sources:
+                r = accuracy(world, source=source, envs=args.envs, steps=args.steps, slots=args.slots, seed=0)
+                p, v = r["position error (m), median / p90"], r["velocity error (m/s), median / p90"]
+                print(f"| {world} | {source} | {r['walkers in range']} | {r['tracked']:.2f} | {p[0]:.3f} / {p[1]:.3f} | "
+                      f"{v[0]:.3f} / {v[1]:.3f} | {r['false tracks']:.3f} |", flush=True)
         return
     gen = torch.Generator().manual_seed(0)
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, device {args.device}, "

@@ -9,7 +9,7 @@ import pytest
 import torch
 from tensordict import TensorDict
 
-from tentarl.transforms import TrackedWalkers, detect_walkers, walkers_in_robot_frame
+from tentarl.transforms import DetectedWalkers, TrackedWalkers, TrackerConfig, detect_walkers, walkers_in_robot_frame
 
 RADIUS = 0.2
 
@@ -67,7 +67,8 @@ def test_only_flagged_returns_near_a_walker_count_and_each_counts_for_its_own_wa
 
 
 def _tracker(**kw):
-    return TrackedWalkers(slots=2, lidar_origin=(0.0, 0.0), body_radius=RADIUS, step_time=0.15, **kw)
+    return TrackedWalkers(slots=2, lidar_origin=(0.0, 0.0), body_radius=RADIUS, step_time=0.15,
+                          tracker=TrackerConfig(**kw))
 
 
 def _walker_at(x, y, *, seen=True):
@@ -140,13 +141,14 @@ def test_bad_input_is_named():
                        min_points=1)
 
 
-def test_in_the_env_the_tracker_sees_what_the_lidar_reaches_and_places_it_near_the_truth():
+@pytest.mark.parametrize("source, kind", [("lidar", TrackedWalkers), ("lidar_map", DetectedWalkers)])
+def test_in_the_env_the_tracker_sees_what_the_lidar_reaches_and_places_it_near_the_truth(source, kind):
     from tentarl.envs import make_env
     from tentarl.training.config import recipe_config
 
-    cfg = recipe_config("tentabot_fc", overrides=["observation.walkers=4", "observation.walkers_source=lidar"])
+    cfg = recipe_config("tentabot_fc", overrides=["observation.walkers=4", f"observation.walkers_source={source}"])
     env = make_env(map="t0d", num_envs=3, seed=2, recipe=cfg)
-    tracker = [t for t in env.transform if isinstance(t, TrackedWalkers)]
+    tracker = [t for t in env.transform if isinstance(t, kind)]
     assert len(tracker) == 1 and tracker[0].body_radius == env.pedestrian_sim.radius
     td = env.reset()
     errors, hits = [], 0

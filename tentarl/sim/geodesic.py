@@ -32,10 +32,11 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+import torch
 
 from tentarl.sim.maps import BoxObstacle, CylinderObstacle, MapSpec, Region
 
-__all__ = ["FreeSpace", "free_space", "occupancy_raster", "shortest_path_lengths"]
+__all__ = ["BlockedCells", "FreeSpace", "free_space", "occupancy_raster", "shortest_path_lengths"]
 
 _MOVES = [(1, 0), (0, 1), (-1, 0), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1),
           (2, 1), (1, 2), (-1, 2), (-2, 1), (-2, -1), (-1, -2), (1, -2), (2, -1)]
@@ -111,6 +112,65 @@ def occupancy_raster(spec: MapSpec, *, resolution: float = 0.05, inflation: floa
     # the outside of the free area counts as blocked (maps are walled, this closes gaps)
     outside = (gx < xlo) | (gx > xhi) | (gy < ylo) | (gy > yhi)
     return blocked | outside, (x0 + 0.5 * resolution, y0 + 0.5 * resolution)
+
+
+class BlockedCells:
+    """The blocked cells of each world's map in one flat table, looked up for all worlds at once.
+
+    World ``i``'s raster is :func:`occupancy_raster` of ``maps[i]`` (built once per distinct map);
+    a point is looked up in the cell whose centre is nearest, and points beyond the raster read
+    its edge (outside the map's bounds: blocked).
+
+    Args:
+        maps: one map per world.
+        resolution: cell edge (m).
+        inflation: a cell is blocked when its centre lies within this of a wall or an obstacle
+            standing on the ground (m).
+
+    Examples:
+        >>> import torch
+        >>> from tentarl.sim.geodesic import BlockedCells
+        >>> from tentarl.sim.maps import BoxObstacle, MapSpec, Region
+        >>> box = BoxObstacle(name="b", center=(1.0, 0.0), size=(0.4, 0.4, 0.5))
+        >>> spec = MapSpec(name="one box", bounds=((-2, 2), (-2, 2)), obstacles=(box,),
+        ...                start_regions=(Region(x=(-1, -1), y=(0, 0)), Region(x=(-1, -1), y=(1, 1))))
+        >>> cells = BlockedCells([spec], resolution=0.05, inflation=0.1)
+        >>> cells(torch.tensor([[[0.75, 0.0], [0.5, 0.0], [5.0, 0.0]]])).tolist()   # near the box, free, outside
+        [[True, False, True]]
+    """
+
+    def __init__(self, maps: Sequence[MapSpec], *, resolution: float, inflation: float) -> None:
+        self.resolution, self.inflation = float(resolution), float(inflation)
+        tables, meta, offset, index = [], [], 0, {}
+        for spec in maps:
+            if spec not in index:
+                blocked, origin = occupancy_raster(spec, resolution=self.resolution, inflation=self.inflation)
+                index[spec] = (origin[0], origin[1], blocked.shape[0], blocked.shape[1], offset)
+                tables.append(torch.as_tensor(blocked.reshape(-1)))
+                offset += blocked.size
+            meta.append(index[spec])
+        self.table = torch.cat(tables) if tables else torch.zeros(0, dtype=torch.bool)
+        m = torch.tensor(meta, dtype=torch.float64).reshape(-1, 5)
+        self._origin = m[:, 0:2]  # [N, 2]
+        self._cells = m[:, 2:4].long()  # [N, 2] (nx, ny)
+        self._offset = m[:, 4].long()  # [N]
+
+    def __len__(self) -> int:
+        return self._offset.shape[0]
+
+    def __call__(self, points: torch.Tensor) -> torch.Tensor:
+        """``[N, ..., 2]`` world-frame points -> ``[N, ...]`` bool, blocked on world ``i``'s map."""
+        if points.dim() < 2 or points.shape[0] != len(self) or points.shape[-1] != 2:
+            raise ValueError(f"BlockedCells: points must be [{len(self)}, ..., 2] (one row per world), "
+                             f"got {tuple(points.shape)}")
+        lead = (len(self),) + (1,) * (points.dim() - 2)
+        origin = self._origin.to(points.device).view(*lead, 2)
+        cells = self._cells.to(points.device).view(*lead, 2)
+        offset = self._offset.to(points.device).view(lead)
+        index = ((points.to(torch.float64) - origin) / self.resolution).round().clamp(min=0).long()
+        index = torch.minimum(index, cells - 1)
+        flat = offset + index[..., 0] * cells[..., 1] + index[..., 1]
+        return self.table.to(points.device)[flat]
 
 
 def shortest_path_lengths(

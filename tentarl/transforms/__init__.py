@@ -18,7 +18,8 @@ from tentarl.transforms.pipeline import (CRITIC_WALKERS_KEY, FRAMES_KEY, OBSERVA
 from tentarl.transforms.privileged import (WALKER_FEATURES, WALKER_RANGE, WalkersInRobotFrame, walker_bounds,
                                           walkers_in_robot_frame)
 from tentarl.transforms.robot_state import PreviousAction, TargetObservation, goal_in_robot_frame
-from tentarl.transforms.tracking import TrackedWalkers, detect_walkers
+from tentarl.transforms.people_detector import DetectedWalkers, associate_nearest, cluster_returns, moving_returns
+from tentarl.transforms.tracking import TrackedWalkers, TrackerConfig, WalkerTracks, detect_walkers
 
 __all__ = [
     "LAYOUTS",
@@ -53,5 +54,11 @@ __all__ = [
     "WALKER_RANGE",
     "WALKER_SOURCES",
     "TrackedWalkers",
+    "DetectedWalkers",
+    "associate_nearest",
+    "cluster_returns",
+    "moving_returns",
+    "TrackerConfig",
+    "WalkerTracks",
     "detect_walkers",
 ]

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+
+from dataclasses import dataclass, field
 from typing import Any
 
 from torchrl.envs.transforms import Compose, ExcludeTransform, Transform
@@ -13,7 +15,7 @@ from tentarl.transforms.laser import LaserImage, LaserRings, LaserScan, LaserSec
 from tentarl.transforms.occupancy import OccupancyEncoder
 from tentarl.transforms.privileged import WalkersInRobotFrame
 from tentarl.transforms.robot_state import PreviousAction, TargetObservation
-from tentarl.transforms.tracking import TrackedWalkers
+from tentarl.transforms.tracking import TrackedWalkers, TrackerConfig
 
 __all__ = ["ObservationConfig", "OBSERVATION_KINDS", "build_observation_transforms", "FRAMES_KEY", "VECTOR_KEYS",
            "SURROUND_KEY", "CRITIC_WALKERS_KEY", "WALKERS_KEY", "WALKER_SOURCES"]
@@ -30,7 +32,7 @@ CRITIC_WALKERS_KEY = "critic_walkers"
 #: the nearest walkers in the robot frame, read by the policy when ``walkers > 0``
 WALKERS_KEY = "walkers"
 #: where the policy's walkers come from: the env's ground truth, or a tracker over the LiDAR
-WALKER_SOURCES = ("truth", "lidar")
+WALKER_SOURCES = ("truth", "lidar", "lidar_map")
 
 
 @dataclass(kw_only=True)
@@ -66,10 +68,15 @@ class ObservationConfig:
             vector input, ``"walkers"``, as a perfect people tracker would give it: not the
             paper's observation, and a robot running such a policy needs a tracker. It bounds
             what knowing the walkers' motion buys. ``0``: not read (the paper).
-        walkers_source: where ``walkers`` comes from: ``"truth"`` (the env's ground truth) or
+        walkers_source: where ``walkers`` comes from: ``"truth"`` (the env's ground truth),
             ``"lidar"`` (:class:`~tentarl.transforms.tracking.TrackedWalkers`: estimated from the
             robot's LiDAR returns, seen only where its beams reach, velocities from successive
-            positions; given which returns are walkers and whose).
+            positions; given which returns are walkers and whose) or ``"lidar_map"``
+            (:class:`~tentarl.transforms.people_detector.DetectedWalkers`: the same tracking on
+            walkers it finds itself, as clusters of returns off the static map, associated by
+            nearest neighbour; given nothing about the walkers).
+        tracker: the LiDAR tracker's settings (:class:`~tentarl.transforms.tracking.TrackerConfig`),
+            read by the ``"lidar"`` and ``"lidar_map"`` sources.
 
     Examples:
         >>> from tentarl.transforms import ObservationConfig
@@ -100,6 +107,7 @@ class ObservationConfig:
     critic_walkers: int = 0
     walkers: int = 0
     walkers_source: str = "truth"
+    tracker: TrackerConfig = field(default_factory=TrackerConfig)
 
     def __post_init__(self) -> None:
         if self.kind not in OBSERVATION_KINDS:
@@ -267,7 +275,19 @@ def build_observation_transforms(config: ObservationConfig, env, *, robot: str |
                              "walkers' body radius, env.config.action_duration for the step time)")
         transforms.append(TrackedWalkers(slots=config.walkers, lidar_origin=_lidar_origin(env),
                                          body_radius=pedestrians.radius, step_time=env.config.action_duration,
-                                         out_key=WALKERS_KEY))
+                                         tracker=config.tracker, out_key=WALKERS_KEY))
+    elif config.walkers and config.walkers_source == "lidar_map":
+        from tentarl.transforms.people_detector import DetectedWalkers
+
+        pedestrians = getattr(env, "pedestrian_sim", None)
+        if pedestrians is None or getattr(env, "config", None) is None or getattr(env, "maps", None) is None:
+            raise ValueError("observation.walkers_source='lidar_map' needs the navigation env (env.maps for the static "
+                             "map, env.pedestrian_sim for the walkers' body radius, env.config.action_duration for the "
+                             "step time)")
+        full_circle = float(env.lidar.fov) >= 2 * math.pi - 1e-6
+        transforms.append(DetectedWalkers(env.maps, slots=config.walkers, lidar_origin=_lidar_origin(env),
+                                          body_radius=pedestrians.radius, step_time=env.config.action_duration,
+                                          full_circle=full_circle, tracker=config.tracker, out_key=WALKERS_KEY))
     elif config.walkers:
         transforms.append(WalkersInRobotFrame(slots=config.walkers, out_key=WALKERS_KEY))
     prims = env.primitives

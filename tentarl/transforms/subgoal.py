@@ -35,6 +35,7 @@ import torch
 from tensordict import TensorDictBase
 from torchrl.envs.transforms import Transform
 
+from tentarl.sim.geodesic import BlockedCells
 from tentarl.sim.maps import MapSpec
 
 __all__ = ["GeodesicSubgoal"]
@@ -71,34 +72,14 @@ class GeodesicSubgoal(Transform):
         self._goal = torch.full((n, 2), float("nan"), dtype=torch.float64)
         self._window = int(round(self.lookahead / self.spacing)) + 1  # path points ahead to test
         self._samples = torch.linspace(0.0, 1.0, 12, dtype=torch.float64)[1:]  # along each sight line
-        self._build_rasters()
-
-    def _build_rasters(self) -> None:
-        """Blocked cells of each distinct map, concatenated (one gather tests all sight lines)."""
-        from tentarl.sim.geodesic import free_space
-
-        tables, meta, offset, seen = [], [], 0, {}
-        for m in self.maps:
-            if m not in seen:
-                fs = free_space(m, resolution=self.resolution, inflation=self.inflation)
-                seen[m] = (fs.origin[0], fs.origin[1], fs.shape[0], fs.shape[1], offset)
-                tables.append(torch.as_tensor(fs.blocked.reshape(-1)))
-                offset += fs.blocked.size
-            meta.append(seen[m])
-        self._blocked = torch.cat(tables)
-        m = torch.tensor(meta, dtype=torch.float64)
-        self._ox, self._oy = m[:, 0:1, None], m[:, 1:2, None]
-        self._nx, self._ny = m[:, 2:3, None].long(), m[:, 3:4, None].long()
-        self._off = m[:, 4:5, None].long()
+        self._blocked = BlockedCells(self.maps, resolution=self.resolution, inflation=self.inflation)
 
     def _visible(self, origin: torch.Tensor, points: torch.Tensor) -> torch.Tensor:
         """``[N, K]``: the segment from ``origin`` [N, 2] to each of ``points`` [N, K, 2] is free
         (samples within 0.1 m of the robot are not tested: it may stand in the inflated zone)."""
         seg = points - origin[:, None]  # [N, K, 2]
         q = origin[:, None, None] + seg[:, :, None] * self._samples[:, None]  # [N, K, S, 2]
-        ix = torch.minimum(((q[..., 0] - self._ox) / self.resolution).round().clamp(min=0).long(), self._nx - 1)
-        iy = torch.minimum(((q[..., 1] - self._oy) / self.resolution).round().clamp(min=0).long(), self._ny - 1)
-        blocked = self._blocked[self._off + ix * self._ny + iy]
+        blocked = self._blocked(q)
         near = (seg.norm(dim=-1)[..., None] * self._samples) < 0.1
         return ~(blocked & ~near).any(-1)
 

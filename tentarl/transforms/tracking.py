@@ -24,6 +24,7 @@ misdetections or identity swaps.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import torch
 from tensordict import TensorDictBase
@@ -33,10 +34,99 @@ from torchrl.envs.transforms import Transform
 from tentarl.transforms._utils import reset_mask
 from tentarl.transforms.privileged import WALKER_RANGE, add_walker_slots_spec, walkers_in_robot_frame
 
-__all__ = ["TrackedWalkers", "detect_walkers"]
+__all__ = ["TrackedWalkers", "TrackerConfig", "WalkerTracks", "centre_behind_returns", "detect_walkers", "to_world_frame"]
 
 #: the age of a track never seen (beyond any ``hold_steps``)
 _NEVER = 1 << 30
+
+
+@dataclass(kw_only=True)
+class TrackerConfig:
+    """The people tracker's settings (``observation.tracker``), for both LiDAR walker sources.
+
+    Attributes:
+        min_points: LiDAR returns a walker (``"lidar"``) or a cluster (``"lidar_map"``) needs
+            to be seen.
+        hold_steps: steps a lost track is extrapolated at its last velocity before it is dropped.
+        smoothing: weight of the newest velocity measurement, in (0, 1].
+        gate: ``"lidar"``: returns farther than this from every walker's centre belong to none;
+            ``"lidar_map"``: a detection farther than this from a track's predicted position is
+            not that track's (m).
+        max_speed: a measured speed above this (m/s) restarts the track at rest.
+        static_margin: ``"lidar_map"``: returns within this of the static map (walls, ground
+            obstacles) are the map's, not a walker's (m).
+        cluster_gap: ``"lidar_map"``: successive returns (in beam order) farther apart than this
+            start a new cluster (m).
+        max_width: ``"lidar_map"``: clusters wider than this (twice their largest distance from
+            their mean) are not a walker (m).
+        capacity: ``"lidar_map"``: tracks kept per world (the slots are the nearest of them).
+
+    Examples:
+        >>> from tentarl.transforms import TrackerConfig
+        >>> TrackerConfig().hold_steps, TrackerConfig(gate=0.4).gate
+        (3, 0.4)
+        >>> TrackerConfig(smoothing=0.0)
+        Traceback (most recent call last):
+        ...
+        ValueError: observation.tracker.smoothing must lie in (0, 1], got 0.0
+    """
+
+    min_points: int = 2
+    hold_steps: int = 3
+    smoothing: float = 0.5
+    gate: float = 0.6
+    max_speed: float = 2.5
+    static_margin: float = 0.15
+    cluster_gap: float = 0.3
+    max_width: float = 0.8
+    capacity: int = 16
+
+    def __post_init__(self) -> None:
+        where = "observation.tracker"
+        for key in ("min_points", "capacity"):
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{where}.{key} must be an int >= 1, got {value!r}")
+        if isinstance(self.hold_steps, bool) or not isinstance(self.hold_steps, int) or self.hold_steps < 0:
+            raise ValueError(f"{where}.hold_steps must be an int >= 0, got {self.hold_steps!r}")
+        for key in ("gate", "max_speed", "cluster_gap", "max_width"):
+            value = getattr(self, key)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{where}.{key} must be a finite number > 0, got {value!r}")
+        if not (isinstance(self.static_margin, (int, float)) and math.isfinite(self.static_margin)
+                and self.static_margin >= 0):
+            raise ValueError(f"{where}.static_margin must be a finite number >= 0 (m), got {self.static_margin!r}")
+        if not (isinstance(self.smoothing, (int, float)) and 0 < self.smoothing <= 1):
+            raise ValueError(f"{where}.smoothing must lie in (0, 1], got {self.smoothing!r}")
+
+
+def to_world_frame(robot_pose: torch.Tensor, local: torch.Tensor) -> torch.Tensor:
+    """Points ``[..., K, 2]`` in the robot frame R to the world frame, for poses ``[..., 3]``.
+
+    Examples:
+        >>> import math, torch
+        >>> from tentarl.transforms.tracking import to_world_frame
+        >>> to_world_frame(torch.tensor([[1.0, 0.0, math.pi / 2]]), torch.tensor([[[1.0, 0.0]]])).round().tolist()
+        [[[1.0, 1.0]]]
+    """
+    cos, sin = torch.cos(robot_pose[..., 2:3]), torch.sin(robot_pose[..., 2:3])  # [..., 1]
+    return torch.stack([robot_pose[..., 0:1] + cos * local[..., 0] - sin * local[..., 1],
+                        robot_pose[..., 1:2] + sin * local[..., 0] + cos * local[..., 1]], -1)
+
+
+def centre_behind_returns(mean: torch.Tensor, lidar_origin: tuple[float, float], body_radius: float) -> torch.Tensor:
+    """A body's centre from the mean ``[..., 2]`` of its returns (robot frame): ``body_radius``
+    farther along the line of sight from the LiDAR at ``lidar_origin`` (the returns lie on the side
+    facing the sensor).
+
+    Examples:
+        >>> import torch
+        >>> from tentarl.transforms.tracking import centre_behind_returns
+        >>> centre_behind_returns(torch.tensor([[0.0, 1.8]]), (0.0, 0.0), 0.2).tolist()
+        [[0.0, 2.0]]
+    """
+    sight = mean - mean.new_tensor(lidar_origin)
+    return mean + body_radius * sight / sight.norm(dim=-1, keepdim=True).clamp(min=1e-6)
 
 
 def detect_walkers(points: torch.Tensor, on_walker: torch.Tensor, robot_pose: torch.Tensor, pedestrians: torch.Tensor,
@@ -80,10 +170,8 @@ def detect_walkers(points: torch.Tensor, on_walker: torch.Tensor, robot_pose: to
     if count == 0:
         return seen, centres
     pose = robot_pose.to(dtype)
-    cos, sin = torch.cos(pose[..., 2:3]), torch.sin(pose[..., 2:3])  # [..., 1]
     local = points[..., :2].to(dtype)
-    world = torch.stack([pose[..., 0:1] + cos * local[..., 0] - sin * local[..., 1],
-                         pose[..., 1:2] + sin * local[..., 0] + cos * local[..., 1]], -1)  # [..., B, 2]
+    world = to_world_frame(pose, local)  # [..., B, 2]
     offset = world[..., :, None, :] - pedestrians[..., None, :, :2]  # [..., B, P, 2]
     gap2 = torch.where(active[..., None, :], offset.square().sum(-1), math.inf)  # squared, [..., B, P]
     nearest2, owner = gap2.min(dim=-1)  # [..., B]
@@ -91,16 +179,133 @@ def detect_walkers(points: torch.Tensor, on_walker: torch.Tensor, robot_pose: to
     hits = torch.zeros_like(centres[..., 0]).scatter_add_(-1, owner, on)  # returns per walker
     sums = torch.zeros_like(centres).scatter_add_(-2, owner[..., None].expand(*owner.shape, 2), local * on[..., None])
     mean = sums / hits.clamp(min=1)[..., None]  # in R
-    origin = mean.new_tensor(lidar_origin)
-    sight = mean - origin
-    mean = mean + body_radius * sight / sight.norm(dim=-1, keepdim=True).clamp(min=1e-6)
     seen = hits >= min_points
-    centre = torch.stack([pose[..., 0:1] + cos * mean[..., 0] - sin * mean[..., 1],
-                          pose[..., 1:2] + sin * mean[..., 0] + cos * mean[..., 1]], -1)
+    centre = to_world_frame(pose, centre_behind_returns(mean, lidar_origin, body_radius))
     return seen, torch.where(seen[..., None], centre, 0.0)
 
 
-class TrackedWalkers(Transform):
+class WalkerTracks(Transform):
+    """The part the LiDAR walker trackers share: constant-velocity tracks per world, written as slots.
+
+    A subclass says how many tracks a world has (:meth:`_track_shape`) and which of them a step
+    measures, and where (:meth:`_measure`); this class advances the tracks (velocity from
+    successive positions, smoothed; a new or jumping track at rest; a lost one extrapolated for
+    ``tracker.hold_steps`` steps, then dropped), clears those of the worlds a reset resets and
+    writes the nearest as :func:`~tentarl.transforms.privileged.walkers_in_robot_frame` slots,
+    flat ``[*batch, slots * 5]``.
+
+    Args:
+        in_keys: what the subclass reads (``"robot_pose"`` and ``"robot_velocity"`` among them).
+        slots: walkers kept, nearest first (>= 1).
+        step_time: time between two env steps (s; ``env.config.action_duration``).
+        tracker: the tracker's settings (default :class:`TrackerConfig`).
+        max_distance: tracks farther than this from the robot (m) leave their slot empty.
+        out_key: output key.
+    """
+
+    #: what the env must give, for the missing-key error
+    needs = "the robot's pose and velocity"
+
+    def __init__(self, *, in_keys: list, slots: int, step_time: float, tracker: TrackerConfig | None = None,
+                 max_distance: float = WALKER_RANGE, out_key: str = "walkers") -> None:
+        name = type(self).__name__
+        if isinstance(slots, bool) or not isinstance(slots, int) or slots < 1:
+            raise ValueError(f"{name}: slots must be an int >= 1, got {slots!r}")
+        for key, value in (("step_time", step_time), ("max_distance", max_distance)):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name}: {key} must be a finite number > 0, got {value!r}")
+        tracker = TrackerConfig() if tracker is None else tracker
+        if not isinstance(tracker, TrackerConfig):
+            raise TypeError(f"{name}: tracker must be a TrackerConfig, got {type(tracker).__name__}")
+        super().__init__(in_keys=in_keys, out_keys=[out_key])
+        self.slots, self.tracker = slots, tracker
+        self.step_time, self.max_distance = float(step_time), float(max_distance)
+        self._position: torch.Tensor | None = None  # [*batch, T, 2] last measured centre (world frame)
+        self._velocity: torch.Tensor | None = None  # [*batch, T, 2] smoothed velocity (world frame)
+        self._age: torch.Tensor | None = None  # [*batch, T] steps since the last measurement
+
+    def _inputs(self, td: TensorDictBase) -> dict:
+        keys = set(td.keys(True, True))
+        missing = [k for k in self.in_keys if k not in keys]
+        if missing:
+            raise KeyError(f"{type(self).__name__}: the env gives no {missing}; it reads {self.needs} {self.in_keys}")
+        return {k: td.get(k) for k in self.in_keys}
+
+    def _track_shape(self, inputs: dict) -> tuple[torch.Size, torch.dtype, torch.device]:
+        """The tracks' shape ``[*batch, T]``, with the dtype and device of their state."""
+        raise NotImplementedError
+
+    def _measure(self, inputs: dict, predicted: torch.Tensor, tracked: torch.Tensor,
+                 rows: torch.Tensor | None) -> tuple[torch.Tensor, torch.Tensor]:
+        """``seen`` ``[*batch, T]`` and the measured centres ``[*batch, T, 2]`` (world frame), given
+        the tracks' predicted positions now and which tracks are alive; ``rows`` are the worlds
+        being updated (``None``: all)."""
+        raise NotImplementedError
+
+    def _update(self, td: TensorDictBase, rows: torch.Tensor | None) -> TensorDictBase:
+        """Measures, advances the tracks of ``rows`` (``None``: all) and writes the slots."""
+        inputs = self._inputs(td)
+        cfg, dt = self.tracker, self.step_time
+        tracked = self._age <= cfg.hold_steps
+        predicted = self._position + self._velocity * ((self._age + 1).clamp(max=cfg.hold_steps + 1)
+                                                       .to(self._position.dtype)[..., None] * dt)
+        seen, centres = self._measure(inputs, predicted, tracked, rows)
+        elapsed = (self._age + 1).to(centres.dtype)[..., None] * dt
+        measured = (centres - self._position) / elapsed
+        jump = measured.norm(dim=-1) > cfg.max_speed
+        fresh = seen & (~tracked | jump)
+        blended = cfg.smoothing * measured + (1 - cfg.smoothing) * self._velocity
+        velocity = torch.where(seen[..., None], torch.where(fresh[..., None], 0.0, blended), self._velocity)
+        position = torch.where(seen[..., None], centres, self._position)
+        age = torch.where(seen, 0, (self._age + 1).clamp(max=_NEVER))
+        if rows is not None:
+            velocity = torch.where(rows[..., None], velocity, self._velocity)
+            position = torch.where(rows[..., None], position, self._position)
+            age = torch.where(rows, age, self._age)
+        self._position, self._velocity, self._age = position, velocity, age
+        estimate = position + velocity * (age.to(position.dtype)[..., None] * dt)
+        pose, vel = inputs["robot_pose"], inputs["robot_velocity"]
+        walkers = walkers_in_robot_frame(pose, vel, torch.cat([estimate, velocity], -1), age <= cfg.hold_steps,
+                                         slots=self.slots, max_distance=self.max_distance)
+        td.set(self.out_keys[0], walkers.flatten(-2).to(inputs[("sensors", "lidar_points")].dtype))
+        return td
+
+    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        shape, dtype, device = self._track_shape(self._inputs(tensordict_reset))
+        mask = reset_mask(tensordict, tensordict_reset.batch_size, device)
+        mask = mask.reshape(*tensordict_reset.batch_size, *([1] * (len(shape) - tensordict_reset.batch_dims)))
+        mask = mask.expand(shape)
+        if self._age is None or self._age.shape != shape or self._age.device != device:
+            self._position = torch.zeros((*shape, 2), dtype=dtype, device=device)
+            self._velocity = torch.zeros((*shape, 2), dtype=dtype, device=device)
+            self._age = torch.full(shape, _NEVER, dtype=torch.int64, device=device)
+            mask = torch.ones_like(mask)
+        else:
+            self._velocity = torch.where(mask[..., None], 0.0, self._velocity)
+            self._age = torch.where(mask, _NEVER, self._age)
+        return self._update(tensordict_reset, mask)
+
+    def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
+        if self._age is None:
+            raise RuntimeError(f"{type(self).__name__}: step before the first reset (no tracks yet)")
+        shape = self._track_shape(self._inputs(next_tensordict))[0]
+        if shape != self._age.shape:
+            raise RuntimeError(f"{type(self).__name__}: tracks of shape {tuple(shape)} asked for, "
+                               f"{tuple(self._age.shape)} kept; reset the environment first")
+        return self._update(next_tensordict, None)
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        raise RuntimeError(f"{type(self).__name__} tracks walkers step by step in an env; it does not run on stored "
+                           "data (stored rollouts already hold its output)")
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        return add_walker_slots_spec(observation_spec, self.out_keys[0], self.slots)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(slots={self.slots}, tracker={self.tracker}, out_key={self.out_keys[0]!r})"
+
+
+class TrackedWalkers(WalkerTracks):
     """Writes the nearest walkers as a LiDAR people tracker estimates them, flat ``[*batch, slots * 5]``.
 
     The slots are those of :class:`~tentarl.transforms.privileged.WalkersInRobotFrame` (position
@@ -114,12 +319,8 @@ class TrackedWalkers(Transform):
         lidar_origin: the LiDAR's ``(x, y)`` in the robot frame (``env.lidar_origin``).
         body_radius: the walkers' body radius (m; ``env.pedestrian_sim.radius``).
         step_time: time between two env steps (s; ``env.config.action_duration``).
-        hold_steps: steps a lost track is extrapolated before it is dropped (>= 0).
-        smoothing: weight of the newest velocity measurement, in (0, 1].
-        min_points: LiDAR returns a walker needs to be seen (>= 1).
-        gate: returns farther than this from every walker's centre belong to none (m).
-        max_speed: a measured speed above this (m/s) starts a new track at rest (a walker that
-            reappeared elsewhere).
+        tracker: the tracker's settings (:class:`TrackerConfig`: ``min_points``, ``hold_steps``,
+            ``smoothing``, ``gate``, ``max_speed``).
         max_distance: tracks farther than this from the robot (m) leave their slot empty.
         out_key: output key.
 
@@ -140,100 +341,28 @@ class TrackedWalkers(Transform):
         [1.5, 0.0, -0.5, 0.0, 1.0]
     """
 
+    needs = "the navigation env's LiDAR returns with their walker flags and the walkers' state"
+
     def __init__(self, *, slots: int, lidar_origin: tuple[float, float], body_radius: float, step_time: float,
-                 hold_steps: int = 3, smoothing: float = 0.5, min_points: int = 2, gate: float = 0.6,
-                 max_speed: float = 2.5, max_distance: float = WALKER_RANGE, out_key="walkers") -> None:
+                 tracker: TrackerConfig | None = None, max_distance: float = WALKER_RANGE,
+                 out_key: str = "walkers") -> None:
         name = type(self).__name__
-        for key, value in (("slots", slots), ("min_points", min_points)):
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name}: {key} must be an int >= 1, got {value!r}")
-        if isinstance(hold_steps, bool) or not isinstance(hold_steps, int) or hold_steps < 0:
-            raise ValueError(f"{name}: hold_steps must be an int >= 0, got {hold_steps!r}")
-        for key, value in (("step_time", step_time), ("gate", gate), ("max_speed", max_speed),
-                           ("max_distance", max_distance)):
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"{name}: {key} must be a finite number > 0, got {value!r}")
         if not (isinstance(body_radius, (int, float)) and math.isfinite(body_radius) and body_radius >= 0):
             raise ValueError(f"{name}: body_radius must be a finite number >= 0 (m), got {body_radius!r}")
-        if not (isinstance(smoothing, (int, float)) and 0 < smoothing <= 1):
-            raise ValueError(f"{name}: smoothing must lie in (0, 1], got {smoothing!r}")
         if len(lidar_origin) != 2:
             raise ValueError(f"{name}: lidar_origin must be (x, y) in the robot frame, got {lidar_origin!r}")
         super().__init__(in_keys=[("sensors", "lidar_points"), ("sensors", "lidar_pedestrian"), "robot_pose",
-                                  "robot_velocity", "pedestrians", "pedestrians_active"], out_keys=[out_key])
-        self.slots, self.hold_steps, self.min_points = slots, hold_steps, min_points
+                                  "robot_velocity", "pedestrians", "pedestrians_active"], slots=slots,
+                         step_time=step_time, tracker=tracker, max_distance=max_distance, out_key=out_key)
         self.lidar_origin = (float(lidar_origin[0]), float(lidar_origin[1]))
-        self.body_radius, self.step_time, self.smoothing = float(body_radius), float(step_time), float(smoothing)
-        self.gate, self.max_speed, self.max_distance = float(gate), float(max_speed), float(max_distance)
-        self._position: torch.Tensor | None = None  # [*batch, P, 2] last measured centre (world frame)
-        self._velocity: torch.Tensor | None = None  # [*batch, P, 2] smoothed velocity (world frame)
-        self._age: torch.Tensor | None = None  # [*batch, P] steps since the last measurement
+        self.body_radius = float(body_radius)
 
-    def _inputs(self, td: TensorDictBase) -> list[torch.Tensor]:
-        keys = set(td.keys(True, True))
-        missing = [k for k in self.in_keys if k not in keys]
-        if missing:
-            raise KeyError(f"{type(self).__name__}: the env gives no {missing}; it reads the navigation env's LiDAR "
-                           f"returns with their walker flags and the walkers' state {self.in_keys}")
-        return [td.get(k) for k in self.in_keys]
+    def _track_shape(self, inputs: dict) -> tuple[torch.Size, torch.dtype, torch.device]:
+        peds = inputs["pedestrians"]
+        return peds.shape[:-1], peds.dtype, peds.device
 
-    def _update(self, td: TensorDictBase, rows: torch.Tensor | None) -> TensorDictBase:
-        """Measures, advances the tracks of ``rows`` (``None``: all) and writes the slots."""
-        points, on_walker, pose, vel, peds, active = self._inputs(td)
-        seen, centres = detect_walkers(points, on_walker, pose, peds, active, lidar_origin=self.lidar_origin,
-                                       body_radius=self.body_radius, gate=self.gate, min_points=self.min_points)
-        tracked = self._age <= self.hold_steps
-        elapsed = (self._age + 1).to(centres.dtype)[..., None] * self.step_time
-        measured = (centres - self._position) / elapsed
-        jump = measured.norm(dim=-1) > self.max_speed
-        fresh = seen & (~tracked | jump)
-        blended = self.smoothing * measured + (1 - self.smoothing) * self._velocity
-        velocity = torch.where(seen[..., None], torch.where(fresh[..., None], 0.0, blended), self._velocity)
-        position = torch.where(seen[..., None], centres, self._position)
-        age = torch.where(seen, 0, (self._age + 1).clamp(max=_NEVER))
-        if rows is not None:
-            velocity = torch.where(rows[..., None], velocity, self._velocity)
-            position = torch.where(rows[..., None], position, self._position)
-            age = torch.where(rows, age, self._age)
-        self._position, self._velocity, self._age = position, velocity, age
-        estimate = position + velocity * (age.to(position.dtype)[..., None] * self.step_time)
-        walkers = walkers_in_robot_frame(pose, vel, torch.cat([estimate, velocity], -1), age <= self.hold_steps,
-                                         slots=self.slots, max_distance=self.max_distance)
-        td.set(self.out_keys[0], walkers.flatten(-2).to(points.dtype))
-        return td
-
-    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
-        peds = self._inputs(tensordict_reset)[4]
-        batch = peds.shape[:-1]
-        mask = reset_mask(tensordict, tensordict_reset.batch_size, peds.device)
-        mask = mask.reshape(*tensordict_reset.batch_size, *([1] * (len(batch) - tensordict_reset.batch_dims)))
-        mask = mask.expand(batch)
-        if self._age is None or self._age.shape != batch or self._age.device != peds.device:
-            self._position = peds.new_zeros((*batch, 2))
-            self._velocity = peds.new_zeros((*batch, 2))
-            self._age = torch.full(batch, _NEVER, dtype=torch.int64, device=peds.device)
-            mask = torch.ones_like(mask)
-        else:
-            self._velocity = torch.where(mask[..., None], 0.0, self._velocity)
-            self._age = torch.where(mask, _NEVER, self._age)
-        return self._update(tensordict_reset, mask)
-
-    def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
-        if self._age is None:
-            raise RuntimeError(f"{type(self).__name__}: step before the first reset (no tracks yet)")
-        peds = self._inputs(next_tensordict)[4]
-        if peds.shape[:-1] != self._age.shape:
-            raise RuntimeError(f"{type(self).__name__}: walkers of shape {tuple(peds.shape)} do not match the tracks "
-                               f"{tuple(self._age.shape)}; reset the environment first")
-        return self._update(next_tensordict, None)
-
-    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        raise RuntimeError(f"{type(self).__name__} tracks walkers step by step in an env; it does not run on stored "
-                           "data (stored rollouts already hold its output)")
-
-    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
-        return add_walker_slots_spec(observation_spec, self.out_keys[0], self.slots)
-
-    def __repr__(self) -> str:
-        return (f"{type(self).__name__}(slots={self.slots}, hold_steps={self.hold_steps}, smoothing={self.smoothing}, "
-                f"min_points={self.min_points}, out_key={self.out_keys[0]!r})")
+    def _measure(self, inputs, predicted, tracked, rows):
+        return detect_walkers(inputs[("sensors", "lidar_points")], inputs[("sensors", "lidar_pedestrian")],
+                              inputs["robot_pose"], inputs["pedestrians"], inputs["pedestrians_active"],
+                              lidar_origin=self.lidar_origin, body_radius=self.body_radius, gate=self.tracker.gate,
+                              min_points=self.tracker.min_points)
