@@ -3,9 +3,13 @@
 Prints, for ``N`` worlds with ``P`` walkers and a ``B``-beam LiDAR, the milliseconds per call of
 ``WalkersInRobotFrame`` (``observation.walkers_source=truth``: a top-k and a gather) and of
 ``TrackedWalkers`` (``walkers_source=lidar``: per-return nearest-walker assignment ``[N, B, P]``,
-two scatter-adds, the track update, then the same top-k), on synthetic frames where about a
-tenth of the returns fall on walkers. Both are one tensor program over all worlds; no Python
-loop over worlds, walkers or beams.
+two scatter-adds, the track update, then the same top-k) and of ``DetectedWalkers``
+(``walkers_source=lidar_map``: the map lookup of every return, the clustering's cumulative ops
+and scatters over ``[N, B]``, the greedy association's rounds over ``[N, T, K]``, the track
+update), on synthetic frames where about a tenth of the returns fall on walkers (for the
+detector, returns scattered over T0(S)'s free space: a worst case of many small clusters). All
+are tensor programs over all worlds; no Python loop over worlds, walkers or beams (the
+association loops over its rounds, at most ``capacity``).
 
 ``--accuracy`` measures instead what the tracker gets right in the real env: on generated worlds
 (``--worlds``, each with ``--envs`` worlds driven by random actions for ``--steps`` steps), of
@@ -14,7 +18,7 @@ walker), the median and 90th-percentile errors of their positions and velocities
 of tracked slots with no walker within 0.5 m.
 
 Usage:
-    python benchmarks/bench_walkers.py [--sizes 16 64 256] [--walkers 10 30] [--beams 360] [--device cpu]
+    python benchmarks/bench_walkers.py [--sizes 16 64 256] [--walkers 10 30] [--beams 360] [--device cpu] [--threads 1]
     python benchmarks/bench_walkers.py --accuracy [--worlds corridor/1000015@1 crowd/1000019@1] [--steps 150]
 """
 
@@ -27,7 +31,8 @@ import time
 import torch
 from tensordict import TensorDict
 
-from tentarl.transforms import TrackedWalkers, WalkersInRobotFrame
+from tentarl.sim.maps import load_map
+from tentarl.transforms import DetectedWalkers, TrackedWalkers, WalkersInRobotFrame
 
 
 def frame(n: int, p: int, b: int, device: str, gen: torch.Generator) -> TensorDict:
@@ -35,6 +40,7 @@ def frame(n: int, p: int, b: int, device: str, gen: torch.Generator) -> TensorDi
     points = torch.cat([torch.rand(n, b, 2, generator=gen) * 7 - 3.5, torch.full((n, b, 1), 0.1)], -1)
     flags = torch.rand(n, b, generator=gen) < 0.1
     td = TensorDict({("sensors", "lidar_points"): points, ("sensors", "lidar_pedestrian"): flags,
+                     ("sensors", "lidar_valid"): torch.ones(n, b, dtype=torch.bool),
                      "robot_pose": torch.zeros(n, 3), "robot_velocity": torch.zeros(n, 2), "pedestrians": peds,
                      "pedestrians_active": torch.ones(n, p, dtype=torch.bool)}, [n])
     return td.to(device)
@@ -100,12 +106,15 @@ def main() -> None:
     parser.add_argument("--slots", type=int, default=6)
     parser.add_argument("--repeats", type=int, default=50)
     parser.add_argument("--device", default="cpu")
+    parser.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's)")
     parser.add_argument("--accuracy", action="store_true", help="the tracker against the truth in the env")
     parser.add_argument("--worlds", nargs="+", default=["corridor/1000015@1", "office/1000011@1", "crowd/1000019@1"])
     parser.add_argument("--sources", nargs="+", default=["lidar", "lidar_map"], choices=["lidar", "lidar_map"])
     parser.add_argument("--envs", type=int, default=4)
     parser.add_argument("--steps", type=int, default=150)
     args = parser.parse_args()
+    if args.threads is not None:
+        torch.set_num_threads(args.threads)
     if args.accuracy:
         print(f"LiDAR tracker against the truth: {args.envs} worlds x {args.steps} random-action steps per world name")
         print("| world | walkers_source | walkers in range (walker-steps) | tracked | position error (m), median / p90 | "
@@ -121,17 +130,24 @@ def main() -> None:
     gen = torch.Generator().manual_seed(0)
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, device {args.device}, "
           f"{args.beams} beams, {args.slots} slots")
-    print("| worlds N | walkers P | truth (ms/step) | LiDAR tracker (ms/step) | tracker / truth |")
-    print("|---|---|---|---|---|")
+    print("| worlds N | walkers P | truth (ms/step) | `lidar` tracker (ms/step) | `lidar_map` detector + tracker "
+          "(ms/step) | lidar / truth | lidar_map / truth |")
+    print("|---|---|---|---|---|---|---|")
+    room = load_map("t0s")
     for n in args.sizes:
         for p in args.walkers:
             td = frame(n, p, args.beams, args.device, gen)
             truth = WalkersInRobotFrame(slots=args.slots, out_key="walkers")
             tracker = TrackedWalkers(slots=args.slots, lidar_origin=(0.0, 0.0), body_radius=0.2, step_time=0.15)
-            tracker._reset(TensorDict({}, [n], device=args.device), td.clone())
+            detector = DetectedWalkers([room] * n, slots=args.slots, lidar_origin=(0.0, 0.0), body_radius=0.2,
+                                       step_time=0.15, full_circle=True)
+            for t in (tracker, detector):
+                t._reset(TensorDict({}, [n], device=args.device), td.clone())
             t_truth = timed(truth._call, td, args.device, args.repeats)
             t_track = timed(tracker._call, td, args.device, args.repeats)
-            print(f"| {n} | {p} | {t_truth:.3f} | {t_track:.3f} | {t_track / t_truth:.1f} |")
+            t_detect = timed(detector._call, td, args.device, args.repeats)
+            print(f"| {n} | {p} | {t_truth:.3f} | {t_track:.3f} | {t_detect:.3f} | {t_track / t_truth:.1f} | "
+                  f"{t_detect / t_truth:.1f} |", flush=True)
 
 
 if __name__ == "__main__":
