@@ -20,6 +20,7 @@ of tracked slots with no walker within 0.5 m.
 Usage:
     python benchmarks/bench_walkers.py [--sizes 16 64 256] [--walkers 10 30] [--beams 360] [--device cpu] [--threads 1]
     python benchmarks/bench_walkers.py --accuracy [--worlds corridor/1000015@1 crowd/1000019@1] [--steps 150]
+    python benchmarks/bench_walkers.py --figure docs/img/walkers_lidar_map.png --worlds crowd/1000019@1 --steps 40
 """
 
 from __future__ import annotations
@@ -98,6 +99,62 @@ def accuracy(world: str, *, source: str, envs: int, steps: int, slots: int, seed
             "false tracks": false / max(tracked, 1)}
 
 
+def figure(path: str, *, world: str, steps: int, slots: int, seed: int) -> None:
+    """One step of ``walkers_source=lidar_map`` on ``world``, in the robot frame: the map's returns
+    (grey), the clusters (coloured; small dots: too few returns or too wide), the true walkers
+    (circles, with their velocity relative to the robot) and the tracker's slots (crosses, with
+    theirs)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from tentarl.envs import make_env
+    from tentarl.training.config import recipe_config
+    from tentarl.transforms import cluster_returns, moving_returns, walkers_in_robot_frame
+
+    cfg = recipe_config("tentabot_fc", overrides=[f"observation.walkers={slots}", "observation.walkers_source=lidar_map",
+                                                  "observation.drop_raw=false"])
+    env = make_env(map=world, num_envs=1, seed=seed, recipe=cfg)
+    detector = next(t for t in env.transform if isinstance(t, DetectedWalkers))
+    gen = torch.Generator().manual_seed(seed)
+    td = env.reset()
+    for _ in range(steps):
+        td.set("action", torch.randint(0, env.primitives.num_trajectories, (1,), generator=gen))
+        td = env.step_and_maybe_reset(td)[1]
+    pts, valid = td["sensors", "lidar_points"], td["sensors", "lidar_valid"]
+    cfg_t = detector.tracker
+    moving = moving_returns(pts, valid, td["robot_pose"], detector.static)
+    found, _, _ = cluster_returns(pts, moving, cluster_gap=cfg_t.cluster_gap, min_points=cfg_t.min_points,
+                                  max_width=cfg_t.max_width, full_circle=detector.full_circle)
+    truth = walkers_in_robot_frame(td["robot_pose"], td["robot_velocity"], td["pedestrians"], td["pedestrians_active"],
+                                   slots=td["pedestrians"].shape[1], max_distance=8.0)[0]
+    est = td["walkers"].view(1, slots, 5)[0]
+    env.close()
+    xy = pts[0, :, :2]
+    fig, ax = plt.subplots(figsize=(6.5, 6.5))
+    ax.scatter(*xy[valid[0] & ~moving[0]].T, s=4, color="0.6", label="returns on the map (background)")
+    ax.scatter(*xy[moving[0]].T, s=10, color="tab:orange", label="returns off the map (candidates)")
+    for i, row in enumerate(truth[truth[:, 4] > 0]):
+        ax.add_patch(plt.Circle(row[:2].tolist(), 0.2, fill=False, color="tab:blue", lw=1.2,
+                                label="walkers (truth)" if i == 0 else None))
+        ax.arrow(*row[:2].tolist(), *(0.6 * row[2:4]).tolist(), color="tab:blue", width=0.01, head_width=0.06)
+    for i, row in enumerate(est[est[:, 4] > 0]):
+        ax.plot(*row[:2].tolist(), "x", color="tab:red", ms=9, mew=2, label="tracked slots" if i == 0 else None)
+        ax.arrow(*row[:2].tolist(), *(0.6 * row[2:4]).tolist(), color="tab:red", width=0.01, head_width=0.06)
+    ax.add_patch(plt.Circle((0, 0), 3.5, fill=False, ls=":", color="0.4"))
+    ax.plot(0, 0, marker=(3, 0, -90), ms=14, color="k", label="robot (x forward)")
+    ax.set_aspect("equal")
+    ax.set_xlim(-4.5, 4.5)
+    ax.set_ylim(-4.5, 4.5)
+    ax.set_title(f"walkers_source=lidar_map on {world}, step {steps} ({int(found.sum())} clusters; arrows: 0.6 s of "
+                 "relative motion)", fontsize=9)
+    ax.legend(loc="lower left", fontsize=7)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    print(path)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[16, 64, 256])
@@ -110,11 +167,15 @@ def main() -> None:
     parser.add_argument("--accuracy", action="store_true", help="the tracker against the truth in the env")
     parser.add_argument("--worlds", nargs="+", default=["corridor/1000015@1", "office/1000011@1", "crowd/1000019@1"])
     parser.add_argument("--sources", nargs="+", default=["lidar", "lidar_map"], choices=["lidar", "lidar_map"])
+    parser.add_argument("--figure", default=None, help="write one step of lidar_map on --worlds[0] to this PNG")
     parser.add_argument("--envs", type=int, default=4)
     parser.add_argument("--steps", type=int, default=150)
     args = parser.parse_args()
     if args.threads is not None:
         torch.set_num_threads(args.threads)
+    if args.figure:
+        figure(args.figure, world=args.worlds[0], steps=args.steps, slots=args.slots, seed=0)
+        return
     if args.accuracy:
         print(f"LiDAR tracker against the truth: {args.envs} worlds x {args.steps} random-action steps per world name")
         print("| world | walkers_source | walkers in range (walker-steps) | tracked | position error (m), median / p90 | "

@@ -21,8 +21,9 @@ robot localised on its map would, and does what a 2D LiDAR people tracker does:
 
 So what it gets wrong is what such trackers get wrong: returns within the margin of a wall are
 lost (a walker brushing a wall keeps only the side facing away from it), two walkers side by side
-merge into one, a walker hidden and seen again may take a new track (it starts at rest), a
-cluster on something the map does not hold is a walker.
+merge into one cluster (one detection between them, or none when wider than ``max_width``), a
+walker hidden and seen again may take a new track (it starts at rest), a cluster on something
+the map does not hold is a walker.
 
 Examples:
     >>> import torch
