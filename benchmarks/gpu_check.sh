@@ -10,6 +10,7 @@
 # 2. the CUDA parity test (MJWarp on the GPU against MuJoCo C), when TorchRL imports there
 # 3. the env on backend=warp, device=cuda, when TorchRL imports there (the env's own tensors are
 #    not all device-resident yet: this row may fail; its error is kept in $OUT)
+# 4. the walker inputs on CUDA (bench_walkers.py; the detector's CUDA test runs in 2)
 set -uo pipefail
 cd "$(dirname "$0")/.."
 OUT=${OUT:-/tmp/tentarl-gpu-out}
@@ -38,10 +39,13 @@ timeout 300 python3 benchmarks/bench_env.py --backend warp --device cuda --physi
   --sizes 1024 4096 16384 --steps 50 | tee "$OUT/bench_physics.txt"
 if python3 -c "import torchrl, tensordict, pytorch_kinematics, hydra" 2>/dev/null; then
   echo "== 2. CUDA tests: parity, no sync in a step, a reset or a collector batch"
-  timeout 200 python3 -m pytest -q -p no:cacheprovider -m cuda tests/test_warp_backend.py tests/test_device_resident.py | tee "$OUT/cuda_tests.txt"
+  timeout 200 python3 -m pytest -q -p no:cacheprovider -m cuda tests/test_warp_backend.py tests/test_device_resident.py tests/test_people_detector.py | tee "$OUT/cuda_tests.txt"
   echo "== 3. env on backend=warp device=cuda"
   timeout 120 python3 benchmarks/bench_env.py --backend warp --device cuda --sizes 1024 4096 --steps 30 \
     | tee "$OUT/bench_env_cuda.txt"
+  echo "== 4. the walker inputs (truth, lidar, lidar_map) on CUDA"
+  timeout 90 python3 benchmarks/bench_walkers.py --device cuda --sizes 256 1024 4096 --walkers 30 --repeats 20 \
+    | tee "$OUT/bench_walkers_cuda.txt"
 else
   echo "== 2-3 skipped: TorchRL / tensordict / pytorch-kinematics / hydra do not import here (torch $(python3 -c 'import torch; print(torch.__version__)'))"
 fi

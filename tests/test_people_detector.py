@@ -189,3 +189,20 @@ def test_the_tracker_settings_are_one_config_group_a_recipe_can_override():
     assert cfg.observation.tracker == TrackerConfig(gate=0.4)
     with pytest.raises(ConfigError, match="observation.tracker.hold_steps must be an int >= 0"):
         recipe_config("tentabot_fc", overrides=["observation.tracker.hold_steps=-2"])
+
+
+@pytest.mark.cuda
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs CUDA")
+def test_cuda_matches_cpu():
+    box = BoxObstacle(name="b", center=(0.0, 2.5), size=(1.0, 1.0, 0.5))
+    walkers = [(2.0, 0.3), (-1.0, 1.5), (0.5, -2.0)]
+    frames = [_frame([(x - 0.1 * k, y) for x, y in walkers], boxes=[(0.0, 2.5, 0.5, 0.5)], worlds=2) for k in range(4)]
+    outputs = []
+    for device in ("cpu", "cuda"):
+        t = _detector([_room(box), _room()])
+        out = [t._reset(TensorDict({}, [2], device=device), frames[0].clone().to(device))["walkers"]]
+        out += [t._call(f.clone().to(device))["walkers"] for f in frames[1:]]
+        assert out[-1].device.type == device
+        outputs.append(torch.stack(out).cpu())
+    torch.testing.assert_close(outputs[1], outputs[0], atol=1e-5, rtol=1e-5)
+    assert outputs[0][-1].view(2, 3, 5)[:, :, 4].sum() > 0

@@ -163,14 +163,16 @@ class BlockedCells:
         if points.dim() < 2 or points.shape[0] != len(self) or points.shape[-1] != 2:
             raise ValueError(f"BlockedCells: points must be [{len(self)}, ..., 2] (one row per world), "
                              f"got {tuple(points.shape)}")
+        if self.table.device != points.device:  # moved once, kept where the points are
+            self.table, self._origin = self.table.to(points.device), self._origin.to(points.device)
+            self._cells, self._offset = self._cells.to(points.device), self._offset.to(points.device)
         lead = (len(self),) + (1,) * (points.dim() - 2)
-        origin = self._origin.to(points.device).view(*lead, 2)
-        cells = self._cells.to(points.device).view(*lead, 2)
-        offset = self._offset.to(points.device).view(lead)
+        origin = self._origin.view(*lead, 2)
+        cells = self._cells.view(*lead, 2)
         index = ((points.to(torch.float64) - origin) / self.resolution).round().clamp(min=0).long()
         index = torch.minimum(index, cells - 1)
-        flat = offset + index[..., 0] * cells[..., 1] + index[..., 1]
-        return self.table.to(points.device)[flat]
+        flat = self._offset.view(lead) + index[..., 0] * cells[..., 1] + index[..., 1]
+        return self.table[flat]
 
 
 def shortest_path_lengths(
