@@ -172,15 +172,17 @@ def test_in_the_env_the_tracker_sees_what_the_lidar_reaches_and_places_it_near_t
     assert errors.median() < 0.15 and errors.max() < 0.6
 
 
-def test_protocol_worlds_patrol_surround_caution_tracked_changes_only_the_walkers_source():
+@pytest.mark.parametrize("protocol, source", [("worlds_patrol_surround_caution_tracked", "lidar"),
+                                              ("worlds_patrol_surround_caution_detected", "lidar_map")])
+def test_the_lidar_walker_protocols_change_only_the_walkers_source(protocol, source):
     import dataclasses
 
     from tentarl.training import load_config
 
-    tracked = load_config(["recipe=tentabot_1dcnn_fc", "protocol=worlds_patrol_surround_caution_tracked"])
+    tracked = load_config(["recipe=tentabot_1dcnn_fc", f"protocol={protocol}"])
     walkers = load_config(["recipe=tentabot_1dcnn_fc", "protocol=worlds_patrol_surround_caution_walkers"])
-    assert tracked == dataclasses.replace(walkers, protocol_name="worlds_patrol_surround_caution_tracked",
-                                          observation=dataclasses.replace(walkers.observation, walkers_source="lidar"))
+    assert tracked == dataclasses.replace(walkers, protocol_name=protocol,
+                                          observation=dataclasses.replace(walkers.observation, walkers_source=source))
 
 
 def test_a_walkers_policy_is_evaluated_on_the_tracker_it_did_not_train_with(tmp_path, capsys):
