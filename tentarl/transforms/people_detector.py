@@ -205,19 +205,13 @@ class DetectedWalkers(WalkerTracks):
     def __init__(self, maps: Sequence[MapSpec], *, slots: int, lidar_origin: tuple[float, float], body_radius: float,
                  step_time: float, full_circle: bool, tracker: TrackerConfig | None = None,
                  max_distance: float = WALKER_RANGE, out_key: str = "walkers") -> None:
-        name = type(self).__name__
-        if not (isinstance(body_radius, (int, float)) and math.isfinite(body_radius) and body_radius >= 0):
-            raise ValueError(f"{name}: body_radius must be a finite number >= 0 (m), got {body_radius!r}")
-        if len(lidar_origin) != 2:
-            raise ValueError(f"{name}: lidar_origin must be (x, y) in the robot frame, got {lidar_origin!r}")
         super().__init__(in_keys=[("sensors", "lidar_points"), ("sensors", "lidar_valid"), "robot_pose",
-                                  "robot_velocity"], slots=slots, step_time=step_time, tracker=tracker,
-                         max_distance=max_distance, out_key=out_key)
+                                  "robot_velocity"], slots=slots, lidar_origin=lidar_origin, body_radius=body_radius,
+                         step_time=step_time, tracker=tracker, max_distance=max_distance, out_key=out_key)
         self.maps = list(maps)
         if not self.maps:
-            raise ValueError(f"{name}: maps must hold one map per world, got none")
-        self.lidar_origin = (float(lidar_origin[0]), float(lidar_origin[1]))
-        self.body_radius, self.full_circle = float(body_radius), bool(full_circle)
+            raise ValueError(f"{type(self).__name__}: maps must hold one map per world, got none")
+        self.full_circle = bool(full_circle)
         self.static = BlockedCells(self.maps, resolution=MAP_RESOLUTION, inflation=self.tracker.static_margin)
 
     def _track_shape(self, inputs: dict) -> tuple[torch.Size, torch.dtype, torch.device]:

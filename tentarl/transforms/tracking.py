@@ -197,6 +197,8 @@ class WalkerTracks(Transform):
     Args:
         in_keys: what the subclass reads (``"robot_pose"`` and ``"robot_velocity"`` among them).
         slots: walkers kept, nearest first (>= 1).
+        lidar_origin: the LiDAR's ``(x, y)`` in the robot frame (``env.lidar_origin``).
+        body_radius: the walkers' body radius (m): their centres lie this far behind their returns.
         step_time: time between two env steps (s; ``env.config.action_duration``).
         tracker: the tracker's settings (default :class:`TrackerConfig`).
         max_distance: tracks farther than this from the robot (m) leave their slot empty.
@@ -206,11 +208,16 @@ class WalkerTracks(Transform):
     #: what the env must give, for the missing-key error
     needs = "the robot's pose and velocity"
 
-    def __init__(self, *, in_keys: list, slots: int, step_time: float, tracker: TrackerConfig | None = None,
-                 max_distance: float = WALKER_RANGE, out_key: str = "walkers") -> None:
+    def __init__(self, *, in_keys: list, slots: int, lidar_origin: tuple[float, float], body_radius: float,
+                 step_time: float, tracker: TrackerConfig | None = None, max_distance: float = WALKER_RANGE,
+                 out_key: str = "walkers") -> None:
         name = type(self).__name__
         if isinstance(slots, bool) or not isinstance(slots, int) or slots < 1:
             raise ValueError(f"{name}: slots must be an int >= 1, got {slots!r}")
+        if not (isinstance(body_radius, (int, float)) and math.isfinite(body_radius) and body_radius >= 0):
+            raise ValueError(f"{name}: body_radius must be a finite number >= 0 (m), got {body_radius!r}")
+        if len(lidar_origin) != 2:
+            raise ValueError(f"{name}: lidar_origin must be (x, y) in the robot frame, got {lidar_origin!r}")
         for key, value in (("step_time", step_time), ("max_distance", max_distance)):
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name}: {key} must be a finite number > 0, got {value!r}")
@@ -219,6 +226,8 @@ class WalkerTracks(Transform):
             raise TypeError(f"{name}: tracker must be a TrackerConfig, got {type(tracker).__name__}")
         super().__init__(in_keys=in_keys, out_keys=[out_key])
         self.slots, self.tracker = slots, tracker
+        self.lidar_origin = (float(lidar_origin[0]), float(lidar_origin[1]))
+        self.body_radius = float(body_radius)
         self.step_time, self.max_distance = float(step_time), float(max_distance)
         self._position: torch.Tensor | None = None  # [*batch, T, 2] last measured centre (world frame)
         self._velocity: torch.Tensor | None = None  # [*batch, T, 2] smoothed velocity (world frame)
@@ -346,16 +355,10 @@ class TrackedWalkers(WalkerTracks):
     def __init__(self, *, slots: int, lidar_origin: tuple[float, float], body_radius: float, step_time: float,
                  tracker: TrackerConfig | None = None, max_distance: float = WALKER_RANGE,
                  out_key: str = "walkers") -> None:
-        name = type(self).__name__
-        if not (isinstance(body_radius, (int, float)) and math.isfinite(body_radius) and body_radius >= 0):
-            raise ValueError(f"{name}: body_radius must be a finite number >= 0 (m), got {body_radius!r}")
-        if len(lidar_origin) != 2:
-            raise ValueError(f"{name}: lidar_origin must be (x, y) in the robot frame, got {lidar_origin!r}")
         super().__init__(in_keys=[("sensors", "lidar_points"), ("sensors", "lidar_pedestrian"), "robot_pose",
                                   "robot_velocity", "pedestrians", "pedestrians_active"], slots=slots,
-                         step_time=step_time, tracker=tracker, max_distance=max_distance, out_key=out_key)
-        self.lidar_origin = (float(lidar_origin[0]), float(lidar_origin[1]))
-        self.body_radius = float(body_radius)
+                         lidar_origin=lidar_origin, body_radius=body_radius, step_time=step_time, tracker=tracker,
+                         max_distance=max_distance, out_key=out_key)
 
     def _track_shape(self, inputs: dict) -> tuple[torch.Size, torch.dtype, torch.device]:
         peds = inputs["pedestrians"]
