@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -268,26 +267,23 @@ def build_observation_transforms(config: ObservationConfig, env, *, robot: str |
         transforms.append(TargetObservation())
     if config.critic_walkers:
         transforms.append(WalkersInRobotFrame(slots=config.critic_walkers, out_key=CRITIC_WALKERS_KEY))
-    if config.walkers and config.walkers_source == "lidar":
+    if config.walkers and config.walkers_source in ("lidar", "lidar_map"):
         pedestrians = getattr(env, "pedestrian_sim", None)
-        if pedestrians is None or getattr(env, "config", None) is None:
-            raise ValueError("observation.walkers_source='lidar' needs the navigation env (env.pedestrian_sim for the "
-                             "walkers' body radius, env.config.action_duration for the step time)")
-        transforms.append(TrackedWalkers(slots=config.walkers, lidar_origin=_lidar_origin(env),
-                                         body_radius=pedestrians.radius, step_time=env.config.action_duration,
-                                         tracker=config.tracker, out_key=WALKERS_KEY))
-    elif config.walkers and config.walkers_source == "lidar_map":
-        from tentarl.transforms.people_detector import DetectedWalkers
+        needs_maps = config.walkers_source == "lidar_map"
+        missing_maps = needs_maps and getattr(env, "maps", None) is None
+        if pedestrians is None or getattr(env, "config", None) is None or missing_maps:
+            raise ValueError(f"observation.walkers_source={config.walkers_source!r} needs the navigation env "
+                             "(env.pedestrian_sim for the walkers' body radius, env.config.action_duration for the "
+                             f"step time{', env.maps for the static map' if needs_maps else ''})")
+        common = dict(slots=config.walkers, lidar_origin=_lidar_origin(env), body_radius=pedestrians.radius,
+                      step_time=env.config.action_duration, tracker=config.tracker, out_key=WALKERS_KEY)
+        if needs_maps:
+            from tentarl.transforms.people_detector import DetectedWalkers
 
-        pedestrians = getattr(env, "pedestrian_sim", None)
-        if pedestrians is None or getattr(env, "config", None) is None or getattr(env, "maps", None) is None:
-            raise ValueError("observation.walkers_source='lidar_map' needs the navigation env (env.maps for the static "
-                             "map, env.pedestrian_sim for the walkers' body radius, env.config.action_duration for the "
-                             "step time)")
-        full_circle = float(env.lidar.fov) >= 2 * math.pi - 1e-6
-        transforms.append(DetectedWalkers(env.maps, slots=config.walkers, lidar_origin=_lidar_origin(env),
-                                          body_radius=pedestrians.radius, step_time=env.config.action_duration,
-                                          full_circle=full_circle, tracker=config.tracker, out_key=WALKERS_KEY))
+            full_circle = float(env.lidar.fov) >= 2 * math.pi - 1e-6
+            transforms.append(DetectedWalkers(env.maps, full_circle=full_circle, **common))
+        else:
+            transforms.append(TrackedWalkers(**common))
     elif config.walkers:
         transforms.append(WalkersInRobotFrame(slots=config.walkers, out_key=WALKERS_KEY))
     prims = env.primitives
