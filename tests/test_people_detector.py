@@ -73,6 +73,9 @@ def test_returns_on_the_static_map_are_background_and_the_rest_are_candidates():
     assert on_walker.sum() >= 5 and on_box.sum() >= 10
     assert moving[0, on_walker].all() and not moving[0, on_box].any()
     assert not moving[0, ~valid[0]].any()  # no return, no candidate
+    broken = pts.clone()
+    broken[0, on_walker.nonzero()[0, 0], 0] = math.nan  # a beam flagged valid without a finite point
+    assert int(moving_returns(broken, valid, torch.zeros(1, 3), static).sum()) == int(moving.sum()) - 1
     # the same walker seen from a robot elsewhere: the lookup follows the robot's pose
     moved = moving_returns(pts, valid, torch.tensor([[0.0, -3.0, 0.0]]), static)
     assert moved[0, on_walker].all() and moved[0, on_box].all()  # the box's returns now fall in free space
@@ -173,6 +176,10 @@ def test_bad_input_is_named():
     t = _detector([_room()])
     with pytest.raises(ValueError, match="robot_pose of 1 worlds"):
         t._reset(TensorDict({}, [2]), _frame([], worlds=2))
+    nan_pose = _frame([(2.0, 0.0)])
+    nan_pose["robot_pose"][0, 2] = math.nan
+    with pytest.raises(ValueError, match="'robot_pose' holds non-finite values"):
+        t._reset(TensorDict({}, [1]), nan_pose)
     with pytest.raises(KeyError, match="lidar_valid"):
         t._reset(TensorDict({}, [1]), TensorDict({"robot_pose": torch.zeros(1, 3)}, [1]))
     with pytest.raises(ValueError, match="cluster_returns: points"):

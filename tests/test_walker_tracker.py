@@ -133,6 +133,10 @@ def test_bad_input_is_named():
         TrackedWalkers(slots=1, lidar_origin=(0.0, 0.0), body_radius=0.2, step_time=0.0)
     with pytest.raises(KeyError, match="lidar_pedestrian"):
         _tracker()._reset(TensorDict({}, [1]), TensorDict({"pedestrians": torch.zeros(1, 1, 4)}, [1]))
+    bad = _walker_at(1.0, 0.0)
+    bad["pedestrians"][0, 0, 2] = math.nan
+    with pytest.raises(ValueError, match="'pedestrians' holds non-finite values"):
+        _tracker()._reset(TensorDict({}, [1]), bad)
     with pytest.raises(RuntimeError, match="before the first reset"):
         _tracker()._call(_walker_at(1.0, 0.0))
     with pytest.raises(ValueError, match="on_walker"):

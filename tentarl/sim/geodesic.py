@@ -114,10 +114,20 @@ def occupancy_raster(spec: MapSpec, *, resolution: float = 0.05, inflation: floa
     return blocked | outside, (x0 + 0.5 * resolution, y0 + 0.5 * resolution)
 
 
+@functools.lru_cache(maxsize=256)
+def _shared_raster(spec: MapSpec, resolution: float, inflation: float) -> tuple[np.ndarray, tuple[float, float]]:
+    """:func:`occupancy_raster` of one map, computed once for :class:`FreeSpace` and
+    :class:`BlockedCells` (read-only: both only read it)."""
+    blocked, origin = occupancy_raster(spec, resolution=resolution, inflation=inflation)
+    blocked.setflags(write=False)
+    return blocked, origin
+
+
 class BlockedCells:
     """The blocked cells of each world's map in one flat table, looked up for all worlds at once.
 
-    World ``i``'s raster is :func:`occupancy_raster` of ``maps[i]`` (built once per distinct map);
+    World ``i``'s raster is :func:`occupancy_raster` of ``maps[i]`` (built once per distinct map and
+    shared with :class:`FreeSpace` at the same resolution and inflation);
     a point is looked up in the cell whose centre is nearest, and points beyond the raster read
     its edge (outside the map's bounds: blocked).
 
@@ -144,9 +154,9 @@ class BlockedCells:
         tables, meta, offset, index = [], [], 0, {}
         for spec in maps:
             if spec not in index:
-                blocked, origin = occupancy_raster(spec, resolution=self.resolution, inflation=self.inflation)
+                blocked, origin = _shared_raster(spec, self.resolution, self.inflation)
                 index[spec] = (origin[0], origin[1], blocked.shape[0], blocked.shape[1], offset)
-                tables.append(torch.as_tensor(blocked.reshape(-1)))
+                tables.append(torch.from_numpy(blocked.reshape(-1).copy()))
                 offset += blocked.size
             meta.append(index[spec])
         self.table = torch.cat(tables) if tables else torch.zeros(0, dtype=torch.bool)
@@ -266,7 +276,7 @@ class FreeSpace:
         self.spec = spec
         self.resolution = float(resolution)
         self.inflation = float(inflation)
-        self.blocked, self.origin = occupancy_raster(spec, resolution=resolution, inflation=inflation)
+        self.blocked, self.origin = _shared_raster(spec, resolution, inflation)
         self.free = ~self.blocked
         self.shape = self.free.shape
         self.index = -np.ones(self.shape, dtype=np.int64)

@@ -63,6 +63,7 @@ def moving_returns(points: torch.Tensor, valid: torch.Tensor, robot_pose: torch.
         static: the blocked cells of each world's map, inflated by the static margin.
     """
     world = to_world_frame(robot_pose.to(torch.float64), points[..., :2].to(torch.float64))
+    valid = valid & torch.isfinite(world).all(-1)  # a return without a finite point is no candidate
     world = torch.where(valid[..., None], world, 0.0)  # nan/inf of invalid beams stay out of the lookup
     return valid & ~static(world)
 
@@ -236,9 +237,9 @@ class DetectedWalkers(WalkerTracks):
         centre = centre.gather(1, order[..., None].expand(-1, -1, 2))
         return found, torch.where(found[..., None], to_world_frame(pose.to(torch.float64), centre), 0.0)
 
-    def _measure(self, inputs, predicted, tracked, rows):
+    def _measure(self, inputs, tracked):
         found, centres = self.detections(inputs)
-        match = associate_nearest(predicted, tracked, centres, found, gate=self.tracker.gate)
+        match = associate_nearest(self._predicted(), tracked, centres, found, gate=self.tracker.gate)
         n, k = found.shape
         t = match.shape[1]
         # detections a track took (column k collects the tracks that took none)

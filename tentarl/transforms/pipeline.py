@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -280,8 +279,7 @@ def build_observation_transforms(config: ObservationConfig, env, *, robot: str |
         if needs_maps:
             from tentarl.transforms.people_detector import DetectedWalkers
 
-            full_circle = float(env.lidar.fov) >= 2 * math.pi - 1e-6
-            transforms.append(DetectedWalkers(env.maps, full_circle=full_circle, **common))
+            transforms.append(DetectedWalkers(env.maps, full_circle=env.lidar.full_circle, **common))
         else:
             transforms.append(TrackedWalkers(**common))
     elif config.walkers:

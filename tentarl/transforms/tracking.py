@@ -207,6 +207,8 @@ class WalkerTracks(Transform):
 
     #: what the env must give, for the missing-key error
     needs = "the robot's pose and velocity"
+    #: inputs beyond the robot's pose and velocity that must be finite
+    finite_keys: tuple = ()
 
     def __init__(self, *, in_keys: list, slots: int, lidar_origin: tuple[float, float], body_radius: float,
                  step_time: float, tracker: TrackerConfig | None = None, max_distance: float = WALKER_RANGE,
@@ -238,27 +240,33 @@ class WalkerTracks(Transform):
         missing = [k for k in self.in_keys if k not in keys]
         if missing:
             raise KeyError(f"{type(self).__name__}: the env gives no {missing}; it reads {self.needs} {self.in_keys}")
-        return {k: td.get(k) for k in self.in_keys}
+        inputs = {k: td.get(k) for k in self.in_keys}
+        for key in ("robot_pose", "robot_velocity", *self.finite_keys):
+            if not bool(torch.isfinite(inputs[key]).all()):
+                raise ValueError(f"{type(self).__name__}: {key!r} holds non-finite values (nan or inf); the tracks "
+                                 "need finite poses and velocities")
+        return inputs
 
     def _track_shape(self, inputs: dict) -> tuple[torch.Size, torch.dtype, torch.device]:
-        """The tracks' shape ``[*batch, T]``, with the dtype and device of their state."""
-        raise NotImplementedError
+        """The tracks' shape ``[*batch, T]``, with the dtype and device of their state (each tracker's own)."""
+        raise NotImplementedError(f"{type(self).__name__} must say how many tracks a world has (_track_shape)")
 
-    def _measure(self, inputs: dict, predicted: torch.Tensor, tracked: torch.Tensor,
-                 rows: torch.Tensor | None) -> tuple[torch.Tensor, torch.Tensor]:
+    def _measure(self, inputs: dict, tracked: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """``seen`` ``[*batch, T]`` and the measured centres ``[*batch, T, 2]`` (world frame), given
-        the tracks' predicted positions now and which tracks are alive; ``rows`` are the worlds
-        being updated (``None``: all)."""
-        raise NotImplementedError
+        which tracks are alive (``tracked``); each tracker's own."""
+        raise NotImplementedError(f"{type(self).__name__} must say what a step measures (_measure)")
+
+    def _predicted(self) -> torch.Tensor:
+        """``[*batch, T, 2]``: where each track's constant-velocity motion puts it now (world frame)."""
+        steps = (self._age + 1).clamp(max=self.tracker.hold_steps + 1).to(self._position.dtype)
+        return self._position + self._velocity * (steps[..., None] * self.step_time)
 
     def _update(self, td: TensorDictBase, rows: torch.Tensor | None) -> TensorDictBase:
         """Measures, advances the tracks of ``rows`` (``None``: all) and writes the slots."""
         inputs = self._inputs(td)
         cfg, dt = self.tracker, self.step_time
         tracked = self._age <= cfg.hold_steps
-        predicted = self._position + self._velocity * ((self._age + 1).clamp(max=cfg.hold_steps + 1)
-                                                       .to(self._position.dtype)[..., None] * dt)
-        seen, centres = self._measure(inputs, predicted, tracked, rows)
+        seen, centres = self._measure(inputs, tracked)
         elapsed = (self._age + 1).to(centres.dtype)[..., None] * dt
         measured = (centres - self._position) / elapsed
         jump = measured.norm(dim=-1) > cfg.max_speed
@@ -351,6 +359,7 @@ class TrackedWalkers(WalkerTracks):
     """
 
     needs = "the navigation env's LiDAR returns with their walker flags and the walkers' state"
+    finite_keys = ("pedestrians",)
 
     def __init__(self, *, slots: int, lidar_origin: tuple[float, float], body_radius: float, step_time: float,
                  tracker: TrackerConfig | None = None, max_distance: float = WALKER_RANGE,
@@ -364,7 +373,7 @@ class TrackedWalkers(WalkerTracks):
         peds = inputs["pedestrians"]
         return peds.shape[:-1], peds.dtype, peds.device
 
-    def _measure(self, inputs, predicted, tracked, rows):
+    def _measure(self, inputs, tracked):
         return detect_walkers(inputs[("sensors", "lidar_points")], inputs[("sensors", "lidar_pedestrian")],
                               inputs["robot_pose"], inputs["pedestrians"], inputs["pedestrians_active"],
                               lidar_origin=self.lidar_origin, body_radius=self.body_radius, gate=self.tracker.gate,
