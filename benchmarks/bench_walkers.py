@@ -20,6 +20,7 @@ of tracked slots with no walker within 0.5 m.
 Usage:
     python benchmarks/bench_walkers.py [--sizes 16 64 256] [--walkers 10 30] [--beams 360] [--device cpu] [--threads 1]
     python benchmarks/bench_walkers.py --accuracy [--worlds corridor/1000015@1 crowd/1000019@1] [--steps 150]
+        [--sources lidar_map] [--overrides observation.tracker.splits=2]
     python benchmarks/bench_walkers.py --figure docs/img/walkers_lidar_map.png --worlds crowd/1000019@1 --steps 40
 """
 
@@ -60,13 +61,15 @@ def timed(fn, td: TensorDict, device: str, repeats: int) -> float:
     return (time.perf_counter() - tic) / repeats * 1e3
 
 
-def accuracy(world: str, *, source: str, envs: int, steps: int, slots: int, seed: int) -> dict[str, float]:
+def accuracy(world: str, *, source: str, envs: int, steps: int, slots: int, seed: int,
+             overrides: list[str]) -> dict[str, float]:
     """What the tracker gets right on one generated world (see the module docstring)."""
     from tentarl.envs import make_env
     from tentarl.training.config import recipe_config
     from tentarl.transforms import walkers_in_robot_frame
 
-    cfg = recipe_config("tentabot_fc", overrides=[f"observation.walkers={slots}", f"observation.walkers_source={source}"])
+    cfg = recipe_config("tentabot_fc", overrides=[f"observation.walkers={slots}", f"observation.walkers_source={source}",
+                                                  *overrides])
     env = make_env(map=world, num_envs=envs, seed=seed, recipe=cfg)
     reach = env.lidar.range_max
     gen = torch.Generator().manual_seed(seed)
@@ -99,7 +102,7 @@ def accuracy(world: str, *, source: str, envs: int, steps: int, slots: int, seed
             "false tracks": false / max(tracked, 1)}
 
 
-def figure(path: str, *, world: str, steps: int, slots: int, seed: int) -> None:
+def figure(path: str, *, world: str, steps: int, slots: int, seed: int, overrides: list[str]) -> None:
     """One step of ``walkers_source=lidar_map`` on ``world``, in the robot frame: the map's returns
     (grey), the clusters (coloured; small dots: too few returns or too wide), the true walkers
     (circles, with their velocity relative to the robot) and the tracker's slots (crosses, with
@@ -114,7 +117,7 @@ def figure(path: str, *, world: str, steps: int, slots: int, seed: int) -> None:
     from tentarl.transforms import cluster_returns, moving_returns, walkers_in_robot_frame
 
     cfg = recipe_config("tentabot_fc", overrides=[f"observation.walkers={slots}", "observation.walkers_source=lidar_map",
-                                                  "observation.drop_raw=false"])
+                                                  "observation.drop_raw=false", *overrides])
     env = make_env(map=world, num_envs=1, seed=seed, recipe=cfg)
     detector = next(t for t in env.transform if isinstance(t, DetectedWalkers))
     gen = torch.Generator().manual_seed(seed)
@@ -126,7 +129,7 @@ def figure(path: str, *, world: str, steps: int, slots: int, seed: int) -> None:
     cfg_t = detector.tracker
     moving = moving_returns(pts, valid, td["robot_pose"], detector.static)
     found, _, _ = cluster_returns(pts, moving, cluster_gap=cfg_t.cluster_gap, min_points=cfg_t.min_points,
-                                  max_width=cfg_t.max_width, full_circle=detector.full_circle)
+                                  max_width=cfg_t.max_width, full_circle=detector.full_circle, splits=cfg_t.splits)
     truth = walkers_in_robot_frame(td["robot_pose"], td["robot_velocity"], td["pedestrians"], td["pedestrians_active"],
                                    slots=td["pedestrians"].shape[1], max_distance=8.0)[0]
     est = td["walkers"].view(1, slots, 5)[0]
@@ -170,20 +173,24 @@ def main() -> None:
     parser.add_argument("--figure", default=None, help="write one step of lidar_map on --worlds[0] to this PNG")
     parser.add_argument("--envs", type=int, default=4)
     parser.add_argument("--steps", type=int, default=150)
+    parser.add_argument("--overrides", nargs="*", default=[],
+                        help="recipe overrides for --accuracy and --figure, e.g. observation.tracker.splits=2")
     args = parser.parse_args()
     if args.threads is not None:
         torch.set_num_threads(args.threads)
     if args.figure:
-        figure(args.figure, world=args.worlds[0], steps=args.steps, slots=args.slots, seed=0)
+        figure(args.figure, world=args.worlds[0], steps=args.steps, slots=args.slots, seed=0, overrides=args.overrides)
         return
     if args.accuracy:
-        print(f"LiDAR tracker against the truth: {args.envs} worlds x {args.steps} random-action steps per world name")
+        print(f"LiDAR tracker against the truth: {args.envs} worlds x {args.steps} random-action steps per world name"
+              + (f", overrides {' '.join(args.overrides)}" if args.overrides else ""))
         print("| world | walkers_source | walkers in range (walker-steps) | tracked | position error (m), median / p90 | "
               "velocity error (m/s), median / p90 | false tracks |")
         print("|---|---|---|---|---|---|---|")
         for world in args.worlds:
             for source in args.sources:
-                r = accuracy(world, source=source, envs=args.envs, steps=args.steps, slots=args.slots, seed=0)
+                r = accuracy(world, source=source, envs=args.envs, steps=args.steps, slots=args.slots, seed=0,
+                             overrides=args.overrides)
                 p, v = r["position error (m), median / p90"], r["velocity error (m/s), median / p90"]
                 print(f"| {world} | {source} | {r['walkers in range']} | {r['tracked']:.2f} | {p[0]:.3f} / {p[1]:.3f} | "
                       f"{v[0]:.3f} / {v[1]:.3f} | {r['false tracks']:.3f} |", flush=True)

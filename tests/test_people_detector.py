@@ -98,6 +98,29 @@ def test_clusters_split_at_gaps_join_across_the_seam_and_skip_what_is_too_small_
     assert count.max() > 30 and not found.any()
 
 
+def test_walkers_abreast_are_one_wide_cluster_until_cut_at_their_widest_gap():
+    three = [(2.0, -0.6), (2.0, 0.0), (2.0, 0.6)]  # abreast across the seam (angle 0), bodies 0.2 m apart
+    pts, valid = _scan(three)
+    kw = dict(cluster_gap=0.3, min_points=2, max_width=0.8)
+    assert not cluster_returns(pts, valid, full_circle=True, **kw)[0].any()  # one cluster, 1.6 m wide
+    found, mean, _ = cluster_returns(pts, valid, full_circle=True, splits=1, **kw)
+    assert int(found.sum()) == 1  # one cut: one walker apart, the other two still one cluster
+    for splits in (2, 3):
+        found, mean, count = cluster_returns(pts, valid, full_circle=True, splits=splits, **kw)
+        centres = centre_behind_returns(mean[0][found[0]], (0.0, 0.0), RADIUS)
+        gap = (centres[:, None] - torch.tensor(three, dtype=centres.dtype)[None]).norm(dim=-1)
+        assert int(found.sum()) == 3 and (gap.min(dim=0).values < 0.5 * RADIUS).all()
+        assert int(count[0][found[0]].sum()) == int(valid.sum())  # every return in one of the three
+    # a walker alone is never cut, and a wall not on the map stays too wide to be one
+    pts, valid = _scan([(2.0, 1.0)])
+    assert torch.equal(cluster_returns(pts, valid, full_circle=True, splits=3, **kw)[1],
+                       cluster_returns(pts, valid, full_circle=True, **kw)[1])
+    wall, wall_valid = _scan([], boxes=[(2.0, 0.0, 0.1, 1.5)])
+    assert not cluster_returns(wall, wall_valid, full_circle=True, splits=2, **kw)[0].any()
+    with pytest.raises(ValueError, match="splits must be an int >= 0, got -1"):
+        cluster_returns(pts, valid, full_circle=True, splits=-1, **kw)
+
+
 def test_association_takes_the_nearest_pairs_first_within_the_gate():
     tracks = torch.tensor([[[0.0, 0.0], [0.5, 0.0], [9.0, 9.0]]])
     dets = torch.tensor([[[0.45, 0.0], [0.0, 0.1], [3.0, 3.0]]])

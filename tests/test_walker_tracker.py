@@ -209,6 +209,24 @@ def test_a_walkers_policy_is_evaluated_on_the_tracker_it_did_not_train_with(tmp_
     evaluate([f"policy={run}", "walkers_source=lidar", "maps=[t0d]", "episodes=1", "max_steps=3", "plots=false",
               f"output_dir={out}"])
     assert json.loads((out / "config.json").read_text())["walkers_source"] == "lidar"
+    # on the detector with one tracker setting changed; the others stay as trained
+    source = resolve_policy(str(run))
+    source.use_walkers_source("lidar_map")
+    source.use_tracker({"splits": 1, "max_width": 0.6})
+    env = source.make_env("t0d", num_envs=1, seed=0)
+    detector = next(t for t in env.transform if type(t).__name__ == "DetectedWalkers")
+    assert (detector.tracker.splits, detector.tracker.max_width, detector.tracker.gate) == (1, 0.6, 0.6)
+    env.close()
+    evaluate([f"policy={run}", "walkers_source=lidar_map", "tracker.splits=1", "maps=[t0d]", "episodes=1",
+              "max_steps=3", "plots=false", f"output_dir={out}"])
+    assert json.loads((out / "config.json").read_text())["tracker"] == {"splits": 1}
+    for args, message in ((["walkers_source=lidar_map", "tracker.split=1"], "tracker: unknown setting 'split'"),
+                          (["walkers_source=lidar_map", "tracker.splits=-1"], "observation.tracker.splits must be"),
+                          (["tracker.splits=1"], "reads no walkers from the LiDAR")):
+        with pytest.raises(SystemExit) as stop:
+            evaluate([f"policy={run}", *args, "maps=[t0d]", "episodes=1", "max_steps=3", "plots=false",
+                      f"output_dir={tmp_path / 'bad'}"])
+        assert stop.value.code == 2 and message in capsys.readouterr().err
     # a policy that reads no walkers, a planner and an unknown source are refused, naming the value
     plain = tmp_path / "plain"
     train(load_config(["recipe=tentabot_fc", *tiny]), output_dir=plain)

@@ -58,6 +58,8 @@ def run_evaluation(config: Any, *, echo: Any = print) -> dict[str, Any]:
     source.subgoal = config.subgoal
     if config.walkers_source is not None:
         source.use_walkers_source(config.walkers_source)
+    if config.tracker:
+        source.use_tracker(config.tracker)
     if config.label is not None:
         source.name = config.label
     safe = source.name.replace("pretrained:", "pretrained-").replace("/", "_")
@@ -138,11 +140,11 @@ def evaluate(argv: Sequence[str] | None = None) -> dict[str, Any] | None:
     import sys
 
     from tentarl.cli import run_app
-    from tentarl.evaluation.config import planner_overrides
+    from tentarl.evaluation.config import eval_overrides
 
     args = list(sys.argv[1:] if argv is None else argv)
     try:
-        args = planner_overrides(args)
+        args = eval_overrides(args)
     except ValueError as err:
         print(f"tentarl-eval: error: {err}", file=sys.stderr)
         raise SystemExit(2) from None

@@ -19,7 +19,8 @@ from typing import Any
 from tentarl.config import DEFAULT_THREADS, compose, is_yaml_path, to_dataclass, to_plain
 from tentarl.envs.config import EnvConfig
 
-__all__ = ["EvalConfig", "compose_eval_config", "load_eval_config", "planner_overrides"]
+__all__ = ["EvalConfig", "compose_eval_config", "eval_overrides", "load_eval_config", "planner_overrides",
+           "tracker_with"]
 
 
 @dataclass(kw_only=True)
@@ -68,6 +69,10 @@ class EvalConfig:
             walkers come from in this evaluation, ``"truth"`` or ``"lidar"`` (the tracker,
             :class:`~tentarl.transforms.tracking.TrackedWalkers`), whatever they trained with;
             ``None``: as trained.
+        tracker: learned policies on a LiDAR walker source (``"lidar"``, ``"lidar_map"``): the
+            people tracker's settings to change in this evaluation
+            (:class:`~tentarl.transforms.tracking.TrackerConfig` fields, ``tracker.splits=1`` on the
+            command line); the others stay as the checkpoint trained with. Empty: as trained.
 
     Examples:
         >>> from tentarl.evaluation.config import EvalConfig
@@ -96,6 +101,7 @@ class EvalConfig:
     maps_at_once: int = 1
     robot: str | None = None
     walkers_source: str | None = None
+    tracker: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not self.policy:
@@ -155,6 +161,16 @@ class EvalConfig:
             if self.policy in PLANNERS or self.policy in ORACLES:
                 raise ValueError(f"walkers_source={self.walkers_source!r} is for learned policies that read walkers; "
                                  f"policy={self.policy!r} is not one")
+        if self.tracker:
+            from omegaconf import DictConfig, OmegaConf
+
+            if isinstance(self.tracker, DictConfig):
+                self.tracker = OmegaConf.to_container(self.tracker, resolve=True)
+            if self.policy in PLANNERS or self.policy in ORACLES:
+                raise ValueError(f"tracker: {self.tracker!r} is for learned policies on a LiDAR walker source; "
+                                 f"policy={self.policy!r} is not one")
+            self.tracker = dict(self.tracker)
+            tracker_with(self.tracker)  # an unknown setting or a bad value: named here
         if self.policy in ORACLES:
             check_oracle_env_config(self.env)
         if self.robot is not None:
@@ -223,6 +239,45 @@ def planner_overrides(overrides: Sequence[str]) -> list[str]:
     return overrides
 
 
+def tracker_with(changes: dict[str, Any], base: Any = None):
+    """``base`` (a :class:`~tentarl.transforms.tracking.TrackerConfig`; ``None``: the defaults) with
+    ``changes`` applied, checked.
+
+    Raises:
+        ValueError: an unknown setting (naming it and the known ones) or a bad value.
+
+    Examples:
+        >>> from tentarl.evaluation.config import tracker_with
+        >>> tracker_with({"splits": 1}).splits
+        1
+        >>> tracker_with({"split": 1})
+        Traceback (most recent call last):
+        ...
+        ValueError: tracker: unknown setting 'split'; known: ['min_points', 'hold_steps', 'smoothing', 'gate', 'max_speed', 'static_margin', 'cluster_gap', 'max_width', 'capacity', 'splits']
+    """
+    from dataclasses import fields, replace
+
+    from tentarl.transforms.tracking import TrackerConfig
+
+    known = [f.name for f in fields(TrackerConfig)]
+    for key in changes:
+        if key not in known:
+            raise ValueError(f"tracker: unknown setting {key!r}; known: {known}")
+    return replace(base if base is not None else TrackerConfig(), **changes)
+
+
+def eval_overrides(overrides: Sequence[str]) -> list[str]:
+    """``tentarl-eval``'s command line as hydra composes it: :func:`planner_overrides`, and
+    ``tracker.<field>=value`` as the addition to the (empty) ``tracker`` mapping it is.
+
+    Examples:
+        >>> from tentarl.evaluation.config import eval_overrides
+        >>> eval_overrides(["policy=RUN", "tracker.splits=1"])
+        ['policy=RUN', '+tracker.splits=1']
+    """
+    return [f"+{o}" if o.startswith("tracker.") else o for o in planner_overrides(overrides)]
+
+
 def compose_eval_config(overrides: Sequence[str] = ()):
     """The hydra config (``omegaconf.DictConfig``) of ``tentarl-eval`` for ``overrides``.
 
@@ -234,7 +289,7 @@ def compose_eval_config(overrides: Sequence[str] = ()):
         >>> compose_eval_config(["policy=teb", "planner.iterations=5"]).planner.iterations
         5
     """
-    return compose("eval", planner_overrides(overrides))
+    return compose("eval", eval_overrides(overrides))
 
 
 def load_eval_config(overrides: Sequence[str] = ()) -> EvalConfig:

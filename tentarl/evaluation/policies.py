@@ -161,6 +161,22 @@ class PolicySource:
                                   "(a checkpoint trained with observation.walkers > 0 does)")
         self.spec = replace(self.spec, observation=replace(self.spec.observation, walkers_source=walkers_source))
 
+    def use_tracker(self, changes: dict[str, Any]) -> None:
+        """Runs a checkpoint on a LiDAR walker source with some of its tracker's settings changed.
+
+        Raises:
+            CheckpointError: the policy is no checkpoint, or it reads no walkers from the LiDAR.
+            ValueError: an unknown tracker setting or a bad value (named).
+        """
+        from tentarl.evaluation.config import tracker_with
+
+        if self.spec is None or not self.spec.observation.walkers or \
+                self.spec.observation.walkers_source not in ("lidar", "lidar_map"):
+            raise CheckpointError(f"tracker: {changes!r}: policy {self.name!r} reads no walkers from the LiDAR "
+                                  "(give walkers_source=lidar or lidar_map for one that reads walkers)")
+        tracker = tracker_with(changes, self.spec.observation.tracker)
+        self.spec = replace(self.spec, observation=replace(self.spec.observation, tracker=tracker))
+
     def make_policy(self, env: Any):
         """The policy module for ``env`` (built by :meth:`make_env`).
 

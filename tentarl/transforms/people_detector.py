@@ -69,7 +69,7 @@ def moving_returns(points: torch.Tensor, valid: torch.Tensor, robot_pose: torch.
 
 
 def cluster_returns(points: torch.Tensor, candidate: torch.Tensor, *, cluster_gap: float, min_points: int,
-                    max_width: float, full_circle: bool) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+                    max_width: float, full_circle: bool, splits: int = 0) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """Clusters of candidate returns in beam order, as detections.
 
     Args:
@@ -80,42 +80,73 @@ def cluster_returns(points: torch.Tensor, candidate: torch.Tensor, *, cluster_ga
         max_width: clusters wider than this (m; twice their largest distance from their mean) do not count.
         full_circle: the last beam neighbours the first (a 360 degree scan): a cluster across
             the seam is one cluster.
+        splits: rounds of cutting each cluster wider than ``max_width`` in two at its widest gap
+            between successive returns (two walkers abreast are one cluster until cut); ``0``: a wide
+            cluster is dropped. A cluster still too wide after the rounds is dropped.
 
     Returns:
         ``found`` ``[N, B]`` bool, ``mean`` ``[N, B, 2]`` (the returns' mean in R) and ``count``
         ``[N, B]``, indexed by cluster (at most one cluster per beam; slots past the last cluster are
         not found).
+
+    Examples:
+        >>> import torch
+        >>> from tentarl.transforms.people_detector import cluster_returns
+        >>> y = torch.tensor([-0.55, -0.45, -0.35, -0.25, 0.25, 0.35, 0.45, 0.55])   # two walkers abreast
+        >>> pts = torch.stack([torch.full_like(y, 2.0), y], -1)[None]
+        >>> kw = dict(cluster_gap=0.6, min_points=2, max_width=0.8, full_circle=False)
+        >>> int(cluster_returns(pts, torch.ones(1, 8, dtype=torch.bool), **kw)[0].sum())   # one cluster, too wide
+        0
+        >>> found, mean, _ = cluster_returns(pts, torch.ones(1, 8, dtype=torch.bool), splits=1, **kw)
+        >>> [[round(v, 2) for v in c] for c in mean[0][found[0]].tolist()]
+        [[2.0, -0.4], [2.0, 0.4]]
     """
     if candidate.shape != points.shape[:-1] or points.dim() != 3:
         raise ValueError(f"cluster_returns: points [N, B, 2+] with candidate [N, B], got {tuple(points.shape)} and "
                          f"{tuple(candidate.shape)}")
+    if isinstance(splits, bool) or not isinstance(splits, int) or splits < 0:
+        raise ValueError(f"cluster_returns: splits must be an int >= 0, got {splits!r}")
     n, b = candidate.shape
     xy = points[..., :2].to(torch.float64)
     xy = torch.where(candidate[..., None], xy, 0.0)
     beam = torch.arange(b, device=xy.device).expand(n, b)
     last = torch.where(candidate, beam, -1).cummax(dim=-1).values  # latest candidate at or before each beam
     before = torch.cat([last.new_full((n, 1), -1), last[:, :-1]], 1)  # latest candidate before each beam
+    if full_circle:  # the first candidate's predecessor is the scan's last one
+        before = torch.where(before < 0, last[:, -1:], before)
     gap = (xy - xy.gather(1, before.clamp(min=0)[..., None].expand(n, b, 2))).norm(dim=-1)
     start = candidate & ((before < 0) | (gap > cluster_gap))
-    ids = torch.where(candidate, start.long().cumsum(-1) - 1, -1)
-    if full_circle:  # the cluster at the end of the scan continues the first one
-        first = candidate.long().argmax(-1)  # first candidate (0 where none)
-        final = last[:, -1].clamp(min=0)
-        seam = (xy.gather(1, final[:, None, None].expand(n, 1, 2)) -
-                xy.gather(1, first[:, None, None].expand(n, 1, 2))).norm(dim=-1).squeeze(1)
-        final_id = ids.gather(1, final[:, None])
-        wrap = candidate.any(-1) & (final_id.squeeze(1) > 0) & (seam <= cluster_gap)
-        ids = torch.where(wrap[:, None] & (ids == final_id), 0, ids)
-    slot = ids.clamp(min=0)
     weight = candidate.to(xy.dtype)
-    count = torch.zeros(n, b, dtype=xy.dtype, device=xy.device).scatter_add_(1, slot, weight)
-    sums = torch.zeros(n, b, 2, dtype=xy.dtype, device=xy.device).scatter_add_(1, slot[..., None].expand(n, b, 2),
-                                                                               xy * weight[..., None])
-    mean = sums / count.clamp(min=1)[..., None]
-    spread = torch.where(candidate, (xy - mean.gather(1, slot[..., None].expand(n, b, 2))).norm(dim=-1), 0.0)
-    radius = torch.zeros(n, b, dtype=xy.dtype, device=xy.device).scatter_reduce_(1, slot, spread, "amax")
+    for round_ in range(splits + 1):
+        slot = _cluster_ids(candidate, start)
+        count = torch.zeros(n, b, dtype=xy.dtype, device=xy.device).scatter_add_(1, slot, weight)
+        sums = torch.zeros(n, b, 2, dtype=xy.dtype, device=xy.device).scatter_add_(
+            1, slot[..., None].expand(n, b, 2), xy * weight[..., None])
+        mean = sums / count.clamp(min=1)[..., None]
+        spread = torch.where(candidate, (xy - mean.gather(1, slot[..., None].expand(n, b, 2))).norm(dim=-1), 0.0)
+        radius = torch.zeros(n, b, dtype=xy.dtype, device=xy.device).scatter_reduce_(1, slot, spread, "amax")
+        wide = (2 * radius > max_width) & (count >= 2)
+        if round_ == splits or not bool(wide.any()):
+            break
+        # cut each wide cluster at its widest gap (the first such beam): that beam starts a new cluster
+        inner = candidate & ~start & wide.gather(1, slot)
+        inner_gap = torch.where(inner, gap, -1.0)
+        widest = torch.full((n, b), -1.0, dtype=xy.dtype, device=xy.device).scatter_reduce_(1, slot, inner_gap, "amax")
+        at_widest = inner & (inner_gap == widest.gather(1, slot))
+        first = torch.full((n, b), b, dtype=torch.long, device=xy.device).scatter_reduce_(
+            1, slot, torch.where(at_widest, beam, b), "amin")
+        start = start | (at_widest & (beam == first.gather(1, slot)))
     found = (count >= min_points) & (2 * radius <= max_width)
     return found, mean, count
+
+
+def _cluster_ids(candidate: torch.Tensor, start: torch.Tensor) -> torch.Tensor:
+    """``[N, B]`` long: each candidate's cluster (0, 1, ... in the order their first beams start;
+    0 for the other beams). Candidates before the first start continue the scan's last cluster (a
+    full circle's seam); a scan without any start is one cluster."""
+    ids = start.long().cumsum(-1) - 1
+    last_id = ids[:, -1:].clamp(min=0)
+    return torch.where(candidate & (ids >= 0), ids, torch.where(candidate, last_id, 0))
 
 
 def associate_nearest(predicted: torch.Tensor, alive: torch.Tensor, detections: torch.Tensor, found: torch.Tensor, *,
@@ -228,7 +259,7 @@ class DetectedWalkers(WalkerTracks):
         cfg = self.tracker
         candidate = moving_returns(points, valid, pose, self.static)
         found, mean, _ = cluster_returns(points, candidate, cluster_gap=cfg.cluster_gap, min_points=cfg.min_points,
-                                         max_width=cfg.max_width, full_circle=self.full_circle)
+                                         max_width=cfg.max_width, full_circle=self.full_circle, splits=cfg.splits)
         width = max(int(found.sum(-1).max()), 1) if found.numel() else 1
         centre = centre_behind_returns(mean, self.lidar_origin, self.body_radius)  # in R
         key = torch.where(found, centre.norm(dim=-1), math.inf)

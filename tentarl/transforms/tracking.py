@@ -60,6 +60,9 @@ class TrackerConfig:
         max_width: ``"lidar_map"``: clusters wider than this (twice their largest distance from
             their mean) are not a walker (m).
         capacity: ``"lidar_map"``: tracks kept per world (the slots are the nearest of them).
+        splits: ``"lidar_map"``: rounds of cutting a cluster wider than ``max_width`` in two at its
+            widest gap between successive returns, so that walkers abreast are found apart
+            (:func:`~tentarl.transforms.people_detector.cluster_returns`); ``0`` drops wide clusters.
 
     Examples:
         >>> from tentarl.transforms import TrackerConfig
@@ -80,6 +83,7 @@ class TrackerConfig:
     cluster_gap: float = 0.3
     max_width: float = 0.8
     capacity: int = 16
+    splits: int = 0
 
     def __post_init__(self) -> None:
         where = "observation.tracker"
@@ -87,8 +91,10 @@ class TrackerConfig:
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{where}.{key} must be an int >= 1, got {value!r}")
-        if isinstance(self.hold_steps, bool) or not isinstance(self.hold_steps, int) or self.hold_steps < 0:
-            raise ValueError(f"{where}.hold_steps must be an int >= 0, got {self.hold_steps!r}")
+        for key in ("hold_steps", "splits"):
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise ValueError(f"{where}.{key} must be an int >= 0, got {value!r}")
         for key in ("gate", "max_speed", "cluster_gap", "max_width"):
             value = getattr(self, key)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
