@@ -60,7 +60,7 @@ def main() -> None:
         print(json.dumps(measure(args.child, args.overrides, args.repeats)))
         return
     print(f"load average {os.getloadavg()[0]:.2f}, {os.cpu_count()} cores; overrides: {' '.join(args.overrides)}")
-    print(f"| start method | build s | first batch s | second batch s | shutdown s | rebuild cost s |")
+    print("| start method | build s | first batch s | second batch s | shutdown s | rebuild cost s |")
     print("|---|---|---|---|---|---|")
     for method in args.methods:
         out = subprocess.run([sys.executable, __file__, "--child", method, "--repeats", str(args.repeats),

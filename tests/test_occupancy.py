@@ -181,7 +181,6 @@ def test_dense_and_sparse_agree_on_turtlebot3_rooms():
 # --------------------------------------------------------------------------- properties
 @pytest.fixture(scope="module")
 def small():
-    prims = MotionPrimitives.build.__func__  # noqa: F841  (classmethod reachable)
     table = velocity_action_table(v_min=0.1, v_max=0.5, n_v=3, w_max=1.0, n_w=3, dtype=torch.float64)
     samples = DifferentialDrive(sample_height=0.2).rollout(table, horizon=3.0, dt=0.01, num_samples=6)
     grid = EgoGrid.from_primitives(MotionPrimitives(table, samples, 3, 3), pad=0.5, z_range=(-0.1, 0.6), resolution=0.1)

@@ -21,7 +21,7 @@ from typing import Any
 import torch
 
 from tentarl.files import atomic_write, atomic_write_json
-from tentarl.replay.bag import BagError, RecordedScans, read_bag
+from tentarl.replay.bag import RecordedScans, read_bag
 
 __all__ = ["replay", "ReplayResult", "check_goal"]
 
