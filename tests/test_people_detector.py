@@ -172,6 +172,30 @@ def test_the_wall_is_no_walker_one_beside_it_is_and_a_lost_walker_is_held_then_d
     assert t._call(_frame([], boxes=[(0.0, 2.3, 3.0, 0.1)]))["walkers"].view(1, 3, 5)[0, :, 4].sum() == 0
 
 
+def test_a_localisation_error_moves_the_map_under_the_scan_not_the_walkers():
+    post = BoxObstacle(name="p", center=(0.0, 2.5), size=(0.3, 0.3, 0.5))  # a post the map holds
+    scene = dict(boxes=[(0.0, 2.5, 0.15, 0.15)])
+    seen = [(2.0, 0.0)]
+
+    def run(**tracker):
+        t = _detector([_room(post)], **tracker)
+        outs = [t._reset(TensorDict({}, [1]), _frame(seen, **scene))["walkers"].view(1, 3, 5)]
+        outs += [t._call(_frame(seen, **scene))["walkers"].view(1, 3, 5) for _ in range(5)]
+        return torch.stack(outs)
+
+    exact = run()
+    assert exact[:, 0, :, 4].sum(-1).eq(1).all()  # the walker only: the post is the map's
+    biased = run(pose_error=1.0, pose_error_yaw=0.3)  # the robot believes itself elsewhere
+    assert biased[:, 0, :, 4].sum(-1).eq(2).all()  # the post is off the map where it believes it is: a walker
+    walker = biased[:, 0][biased[:, 0, :, 0] > 1.0]  # the real walker, in the robot frame
+    torch.testing.assert_close(walker, exact[:, 0, :1].reshape(-1, 5), atol=1e-4, rtol=0)  # a bias moves no walker
+    jittered = run(pose_jitter=0.05, pose_jitter_yaw=0.02)
+    assert jittered[-1, 0, 0, 2:4].norm() > 0.05 and exact[-1, 0, 0, 2:4].norm() == 0  # a walker at rest seems to move
+    torch.testing.assert_close(run(pose_jitter=0.05, pose_jitter_yaw=0.02), jittered)  # the same draws each time
+    with pytest.raises(ValueError, match="observation.tracker.pose_error must be a finite number >= 0, got -0.1"):
+        TrackerConfig(pose_error=-0.1)
+
+
 def test_capacity_keeps_the_nearest_and_a_partial_reset_clears_only_its_worlds():
     walkers = [(1.0, 0.0), (0.0, 1.5), (-2.0, 0.0), (0.0, -2.5), (3.0, 0.0)]
     t = _detector([_room(), _room()], capacity=3)

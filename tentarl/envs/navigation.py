@@ -178,6 +178,8 @@ class NavigationEnv(EnvBase):
         self._build_sensors()
         self._build_pedestrians()
         self._build_episode_state(seed)
+        #: the seed the env was built with (transforms with draws of their own derive theirs from it)
+        self.initial_seed = int(seed)
         #: seconds spent per stage when profiling (set to ``{}`` to start; see benchmarks/bench_env.py)
         self.timings: dict[str, float] | None = None
         self._make_specs()

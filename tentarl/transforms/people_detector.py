@@ -212,6 +212,8 @@ class DetectedWalkers(WalkerTracks):
         tracker: the tracker's settings (:class:`~tentarl.transforms.tracking.TrackerConfig`).
         max_distance: tracks farther than this from the robot (m) leave their slot empty.
         out_key: output key.
+        seed: seed of the localisation errors' draws (``tracker.pose_error`` and the rest; the
+            pipeline gives the env's ``initial_seed``). Nothing is drawn while they are all 0.
 
     Examples:
         >>> import math, torch
@@ -236,7 +238,7 @@ class DetectedWalkers(WalkerTracks):
 
     def __init__(self, maps: Sequence[MapSpec], *, slots: int, lidar_origin: tuple[float, float], body_radius: float,
                  step_time: float, full_circle: bool, tracker: TrackerConfig | None = None,
-                 max_distance: float = WALKER_RANGE, out_key: str = "walkers") -> None:
+                 max_distance: float = WALKER_RANGE, out_key: str = "walkers", seed: int = 0) -> None:
         super().__init__(in_keys=[("sensors", "lidar_points"), ("sensors", "lidar_valid"), "robot_pose",
                                   "robot_velocity"], slots=slots, lidar_origin=lidar_origin, body_radius=body_radius,
                          step_time=step_time, tracker=tracker, max_distance=max_distance, out_key=out_key)
@@ -245,6 +247,30 @@ class DetectedWalkers(WalkerTracks):
             raise ValueError(f"{type(self).__name__}: maps must hold one map per world, got none")
         self.full_circle = bool(full_circle)
         self.static = BlockedCells(self.maps, resolution=MAP_RESOLUTION, inflation=self.tracker.static_margin)
+        cfg = self.tracker
+        self._bias_std = (cfg.pose_error, cfg.pose_error, cfg.pose_error_yaw)
+        self._jitter_std = (cfg.pose_jitter, cfg.pose_jitter, cfg.pose_jitter_yaw)
+        self._generator = torch.Generator().manual_seed(int(seed))
+        self._bias: torch.Tensor | None = None  # [N, 3] each world's localisation bias (x, y, yaw)
+
+    def _localised(self, inputs: dict, rows: torch.Tensor | None) -> dict:
+        """The pose the robot believes: the true one plus this episode's bias and this step's jitter
+        (drawn on the CPU from the detector's own generator, so the env's draws do not change)."""
+        if not any(self._bias_std) and not any(self._jitter_std):
+            return inputs
+        pose = inputs["robot_pose"]
+        n = pose.shape[0]
+        if self._bias is None or self._bias.shape[0] != n:
+            self._bias = torch.zeros(n, 3, dtype=torch.float64)
+        if rows is not None:  # a reset: its worlds draw a new bias
+            fresh = torch.randn(n, 3, generator=self._generator, dtype=torch.float64) * \
+                torch.tensor(self._bias_std, dtype=torch.float64)
+            self._bias = torch.where(rows.reshape(n, -1)[:, :1].cpu(), fresh, self._bias)
+        error = self._bias
+        if any(self._jitter_std):
+            error = error + torch.randn(n, 3, generator=self._generator, dtype=torch.float64) * \
+                torch.tensor(self._jitter_std, dtype=torch.float64)
+        return {**inputs, "robot_pose": pose + error.to(device=pose.device, dtype=pose.dtype)}
 
     def _track_shape(self, inputs: dict) -> tuple[torch.Size, torch.dtype, torch.device]:
         pose = inputs["robot_pose"]

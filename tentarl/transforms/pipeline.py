@@ -279,7 +279,8 @@ def build_observation_transforms(config: ObservationConfig, env, *, robot: str |
         if needs_maps:
             from tentarl.transforms.people_detector import DetectedWalkers
 
-            transforms.append(DetectedWalkers(env.maps, full_circle=env.lidar.full_circle, **common))
+            transforms.append(DetectedWalkers(env.maps, full_circle=env.lidar.full_circle,
+                                              seed=getattr(env, "initial_seed", 0), **common))
         else:
             transforms.append(TrackedWalkers(**common))
     elif config.walkers:

@@ -63,6 +63,14 @@ class TrackerConfig:
         splits: ``"lidar_map"``: rounds of cutting a cluster wider than ``max_width`` in two at its
             widest gap between successive returns, so that walkers abreast are found apart
             (:func:`~tentarl.transforms.people_detector.cluster_returns`); ``0`` drops wide clusters.
+        pose_error: ``"lidar_map"``: standard deviation (m, per axis) of the error of the robot's
+            own position estimate, drawn per world at each episode start and held through the
+            episode (a localisation bias): the map is subtracted, and the tracks are kept, where
+            the robot believes it is. ``0``: perfect localisation.
+        pose_error_yaw: ``"lidar_map"``: the same for its heading (rad).
+        pose_jitter: ``"lidar_map"``: standard deviation (m, per axis) of a fresh position error
+            added at every step on top of the bias.
+        pose_jitter_yaw: ``"lidar_map"``: the same for its heading (rad).
 
     Examples:
         >>> from tentarl.transforms import TrackerConfig
@@ -84,6 +92,10 @@ class TrackerConfig:
     max_width: float = 0.8
     capacity: int = 16
     splits: int = 0
+    pose_error: float = 0.0
+    pose_error_yaw: float = 0.0
+    pose_jitter: float = 0.0
+    pose_jitter_yaw: float = 0.0
 
     def __post_init__(self) -> None:
         where = "observation.tracker"
@@ -99,9 +111,10 @@ class TrackerConfig:
             value = getattr(self, key)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{where}.{key} must be a finite number > 0, got {value!r}")
-        if not (isinstance(self.static_margin, (int, float)) and math.isfinite(self.static_margin)
-                and self.static_margin >= 0):
-            raise ValueError(f"{where}.static_margin must be a finite number >= 0 (m), got {self.static_margin!r}")
+        for key in ("static_margin", "pose_error", "pose_error_yaw", "pose_jitter", "pose_jitter_yaw"):
+            value = getattr(self, key)
+            if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ValueError(f"{where}.{key} must be a finite number >= 0, got {value!r}")
         if not (isinstance(self.smoothing, (int, float)) and 0 < self.smoothing <= 1):
             raise ValueError(f"{where}.smoothing must lie in (0, 1], got {self.smoothing!r}")
 
@@ -262,6 +275,11 @@ class WalkerTracks(Transform):
         which tracks are alive (``tracked``); each tracker's own."""
         raise NotImplementedError(f"{type(self).__name__} must say what a step measures (_measure)")
 
+    def _localised(self, inputs: dict, rows: torch.Tensor | None) -> dict:
+        """``inputs`` with ``"robot_pose"`` as the tracker believes it (``rows``: the worlds a reset
+        starts, ``None`` on a step); the tracks and the slots read that pose. Default: the true pose."""
+        return inputs
+
     def _predicted(self) -> torch.Tensor:
         """``[*batch, T, 2]``: where each track's constant-velocity motion puts it now (world frame)."""
         steps = (self._age + 1).clamp(max=self.tracker.hold_steps + 1).to(self._position.dtype)
@@ -269,7 +287,7 @@ class WalkerTracks(Transform):
 
     def _update(self, td: TensorDictBase, rows: torch.Tensor | None) -> TensorDictBase:
         """Measures, advances the tracks of ``rows`` (``None``: all) and writes the slots."""
-        inputs = self._inputs(td)
+        inputs = self._localised(self._inputs(td), rows)
         cfg, dt = self.tracker, self.step_time
         tracked = self._age <= cfg.hold_steps
         seen, centres = self._measure(inputs, tracked)
