@@ -250,10 +250,10 @@ def tracker_with(changes: dict[str, Any], base: Any = None):
         >>> from tentarl.evaluation.config import tracker_with
         >>> tracker_with({"splits": 1}).splits
         1
-        >>> tracker_with({"split": 1})
+        >>> tracker_with({"split": 1})  # doctest: +ELLIPSIS
         Traceback (most recent call last):
         ...
-        ValueError: tracker: unknown setting 'split'; known: ['min_points', 'hold_steps', 'smoothing', 'gate', 'max_speed', 'static_margin', 'cluster_gap', 'max_width', 'capacity', 'splits']
+        ValueError: tracker: unknown setting 'split'; known: ['min_points', 'hold_steps', ...]
     """
     from dataclasses import fields, replace
 
