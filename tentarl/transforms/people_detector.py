@@ -19,6 +19,11 @@ robot localised on its map would, and does what a 2D LiDAR people tracker does:
 4. **tracks** (:class:`~tentarl.transforms.tracking.WalkerTracks`): velocities from successive
    positions, smoothed; a lost track extrapolated for ``tracker.hold_steps`` steps, then dropped.
 
+Walkers abreast make one cluster; ``tracker.splits`` rounds cut a cluster wider than
+``max_width`` at its widest gap before it is dropped. The robot's pose is exact unless
+``tracker.pose_error`` / ``pose_jitter`` (and their ``_yaw``) give it a localisation error: the
+map is then subtracted, and the tracks kept, where the robot believes it is.
+
 So what it gets wrong is what such trackers get wrong: returns within the margin of a wall are
 lost (a walker brushing a wall keeps only the side facing away from it), two walkers side by side
 merge into one cluster (one detection between them, or none when wider than ``max_width``), a
