@@ -22,11 +22,12 @@ from tentarl.training.pretrained import list_pretrained
 
 #: the seven recipes, the earlier policies kept beside their world-trained successors, one
 #: trained with the eighth family (protocol worlds_patrol) and one with a costlier failure
-#: (protocol worlds_patrol_surround_caution), and one that reads the walkers from its LiDAR (protocol
-#: worlds_patrol_surround_caution_tracked)
+#: (protocol worlds_patrol_surround_caution), one that reads the walkers from its LiDAR (protocol
+#: worlds_patrol_surround_caution_tracked) and one that finds them itself in its scan and map (protocol
+#: worlds_patrol_surround_caution_detected)
 SHIPPED = ["laser_1dcnn_fc", "laser_1dcnn_fc_t0s", "laser_fc", "laser_fc_t0s", "laser_image_2dcnn_fc",
            "laser_image_2dcnn_fc_t0s", "laser_rings_2dcnn_fc", "laser_rings_2dcnn_fc_t0s", "tentabot_1dcnn_fc",
-           "tentabot_1dcnn_fc_caution", "tentabot_1dcnn_fc_paper_maps", "tentabot_1dcnn_fc_tracked", "tentabot_2dcnn_fc", "tentabot_2dcnn_fc_t0s",
+           "tentabot_1dcnn_fc_caution", "tentabot_1dcnn_fc_detected", "tentabot_1dcnn_fc_paper_maps", "tentabot_1dcnn_fc_tracked", "tentabot_2dcnn_fc", "tentabot_2dcnn_fc_t0s",
            "tentabot_fc", "tentabot_fc_paper_maps", "tentabot_fc_worlds_patrol"]
 HAS_ORT = importlib.util.find_spec("onnxruntime") is not None and importlib.util.find_spec("onnx") is not None
 
