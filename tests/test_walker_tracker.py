@@ -125,6 +125,9 @@ def test_bad_input_is_named():
         ObservationConfig(walkers=2, walkers_source="radar")
     with pytest.raises(ValueError, match="walkers_source='lidar' with observation.walkers=0"):
         ObservationConfig(walkers_source="lidar")
+    with pytest.raises(ValueError, match=r"observation.tracker.pose_error=0.1 is read by walkers_source='lidar_map' only"):
+        TrackedWalkers(slots=2, lidar_origin=(0.0, 0.0), body_radius=0.2, step_time=0.15,
+                       tracker=TrackerConfig(pose_error=0.1))
     with pytest.raises(ValueError, match="hold_steps must be an int >= 0, got -1"):
         _tracker(hold_steps=-1)
     with pytest.raises(ValueError, match="smoothing must lie in"):

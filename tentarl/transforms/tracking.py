@@ -119,6 +119,11 @@ class TrackerConfig:
             raise ValueError(f"{where}.smoothing must lie in (0, 1], got {self.smoothing!r}")
 
 
+#: the settings only :class:`~tentarl.transforms.people_detector.DetectedWalkers` reads
+DETECTOR_ONLY = ("static_margin", "cluster_gap", "max_width", "capacity", "splits", "pose_error", "pose_error_yaw",
+                 "pose_jitter", "pose_jitter_yaw")
+
+
 def to_world_frame(robot_pose: torch.Tensor, local: torch.Tensor) -> torch.Tensor:
     """Points ``[..., K, 2]`` in the robot frame R to the world frame, for poses ``[..., 3]``.
 
@@ -392,6 +397,12 @@ class TrackedWalkers(WalkerTracks):
                                   "robot_velocity", "pedestrians", "pedestrians_active"], slots=slots,
                          lidar_origin=lidar_origin, body_radius=body_radius, step_time=step_time, tracker=tracker,
                          max_distance=max_distance, out_key=out_key)
+        default = TrackerConfig()
+        ignored = [k for k in DETECTOR_ONLY if getattr(self.tracker, k) != getattr(default, k)]
+        if ignored:
+            raise ValueError(f"{type(self).__name__}: observation.tracker.{ignored[0]}="
+                             f"{getattr(self.tracker, ignored[0])!r} is read by walkers_source='lidar_map' only; the "
+                             "labelled tracker (walkers_source='lidar') would ignore it")
 
     def _track_shape(self, inputs: dict) -> tuple[torch.Size, torch.dtype, torch.device]:
         peds = inputs["pedestrians"]
