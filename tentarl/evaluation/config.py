@@ -31,7 +31,9 @@ class EvalConfig:
         policy: a checkpoint (run folder or file), ``pretrained:NAME``, a planner name, or
             ``oracle`` (an upper bound on success from the walkers' known future,
             :mod:`tentarl.evaluation.oracle`; non-reacting walkers only) or ``oracle_unicycle``
-            (a tighter one that keeps the robot's heading: forward only, at its top turn rate).
+            (a tighter one that keeps the robot's heading: forward only, at its top turn rate), or
+            ``foresight`` (a lower bound: the real robot driven by a planner that knows the
+            walkers' future, :mod:`tentarl.evaluation.foresight`).
         maps: map names, YAML paths or generated world names (``corridor/17@0.8``).
         suite: a test suite that replaces ``maps`` (:mod:`tentarl.evaluation.suites`): on the
             command line the config group ``suite=paper|paper_random|procedural|testing``

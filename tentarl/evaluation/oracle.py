@@ -68,15 +68,19 @@ from torchrl.envs.utils import step_mdp
 
 from tentarl.evaluation.metrics import EpisodeLog
 
-__all__ = ["ORACLE", "ORACLES", "ORACLE_UNICYCLE", "OracleRobot", "SpaceTimeReach", "UnicycleReach",
+__all__ = ["FORESIGHT", "ORACLE", "ORACLES", "ORACLE_UNICYCLE", "OracleRobot", "SpaceTimeReach", "UnicycleReach",
            "check_forward_only", "check_oracle_env_config", "grow", "heading_kernels", "oracle_episodes", "step_half_widths"]
 
 #: the ``policy=`` name of the oracle (the relaxed robot moves in any direction)
 ORACLE = "oracle"
 #: the ``policy=`` name of the oracle that keeps the robot's heading (forward only, bounded turn rate)
 ORACLE_UNICYCLE = "oracle_unicycle"
-#: every ``policy=`` name of an oracle, with the kinematics :meth:`OracleRobot.of_env` gives it
-ORACLES = {ORACLE: "any", ORACLE_UNICYCLE: "unicycle"}
+#: the ``policy=`` name of the lower bound of :mod:`tentarl.evaluation.foresight`: the real robot in
+#: the real env, driven by a planner that knows the walkers' future
+FORESIGHT = "foresight"
+#: every ``policy=`` name that knows the walkers' future, with the kinematics of the robot it
+#: moves: :meth:`OracleRobot.of_env`'s for the two upper bounds, ``"real"`` for :data:`FORESIGHT`
+ORACLES = {ORACLE: "any", ORACLE_UNICYCLE: "unicycle", FORESIGHT: "real"}
 
 
 def check_forward_only(slowest: float) -> None:
@@ -110,11 +114,13 @@ def check_oracle_env_config(config: Any) -> None:
         >>> check_oracle_env_config(EnvConfig(pedestrians_react_to_robot=True))
         Traceback (most recent call last):
         ...
-        ValueError: policy=oracle needs walkers that do not react to the robot (their future is then fixed by the seed); got env.pedestrians_react_to_robot=true
+        ValueError: policy=oracle, oracle_unicycle and foresight need walkers that do not react to the robot (their future is then fixed by the seed); got env.pedestrians_react_to_robot=true
     """
     if config is not None and config.pedestrians_react_to_robot:
-        raise ValueError("policy=oracle needs walkers that do not react to the robot (their future is then fixed by "
-                         "the seed); got env.pedestrians_react_to_robot=true")
+        names = list(ORACLES)
+        raise ValueError(f"policy={', '.join(names[:-1])} and {names[-1]} need walkers that do not "
+                         "react to the robot (their future is then fixed by the seed); got "
+                         "env.pedestrians_react_to_robot=true")
 
 
 @dataclass(frozen=True, kw_only=True)

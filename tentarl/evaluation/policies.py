@@ -10,6 +10,8 @@ raw :class:`tentarl.envs.NavigationEnv` for a planner; ``recipe=`` the checkpoin
 * ``oracle``, ``oracle_unicycle``: no policy but the upper bounds of :mod:`tentarl.evaluation.oracle`
   (whether any robot could have won each episode, knowing the walkers' future; the second keeps
   the robot's heading: forward only, at its top turn rate);
+* ``foresight``: the lower bound of :mod:`tentarl.evaluation.foresight` (the real robot, driven by
+  a planner that knows the walkers' future);
 * anything else: a run folder of ``tentarl-train`` (holding ``checkpoint.pt``) or a checkpoint
   file, loaded with ``weights_only=True``: its ``"policy"`` weights and ``"policy_spec"`` are
   needed. The learned policy acts greedily (the most likely action).
@@ -21,7 +23,7 @@ Examples:
     >>> resolve_policy("/no/such/run")
     Traceback (most recent call last):
     ...
-    tentarl.training.checkpoint.CheckpointError: checkpoint '/no/such/run' does not exist (give a tentarl-train run folder, a checkpoint file, pretrained:NAME, one of ['oracle', 'oracle_unicycle'] (the oracles) or one of ['dwa', 'teb', 'tentabot_heuristic'] (the planners))
+    tentarl.training.checkpoint.CheckpointError: checkpoint '/no/such/run' does not exist (give a tentarl-train run folder, a checkpoint file, pretrained:NAME, one of ['foresight', 'oracle', 'oracle_unicycle'] (the oracles) or one of ['dwa', 'teb', 'tentabot_heuristic'] (the planners))
 """
 
 from __future__ import annotations

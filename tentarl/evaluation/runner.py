@@ -25,6 +25,7 @@ import torch
 from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 
 from tentarl.evaluation.metrics import FAILURE_CAUSES, OUTCOMES, EpisodeLog
+from tentarl.evaluation.oracle import FORESIGHT
 from tentarl.evaluation.policies import PolicySource
 
 __all__ = [
@@ -469,7 +470,15 @@ def evaluate_maps(
         try:
             for k, name in enumerate(chunk):
                 envs.append(source.make_env(name, num_envs=episodes, seed=int(seeds[first + k]), **opts))
-            if source.kind == "oracle":  # the upper bound: no policy, the walkers' known future
+            if source.name == FORESIGHT:  # the lower bound: a second env of the same seed, driven knowing the first's walkers
+                from tentarl.evaluation.foresight import foresight_episodes
+
+                recorded = list(envs)
+                for k, name in enumerate(chunk):
+                    envs.append(source.make_env(name, num_envs=episodes, seed=int(seeds[first + k]), **opts))
+                logs = [foresight_episodes(rec, env, map_name=label)
+                        for rec, env, label in zip(recorded, envs[len(chunk):], labels)]
+            elif source.kind == "oracle":  # the upper bounds: no policy, the walkers' known future
                 from tentarl.evaluation.oracle import ORACLES, oracle_episodes
 
                 logs = [oracle_episodes(env, map_name=label, kinematics=ORACLES[source.name])
