@@ -258,8 +258,9 @@ def _goal_fields(maps: list, goals: torch.Tensor, *, resolution: float, inflatio
 def _clearance_fields(maps: list, *, resolution: float) -> _Fields:
     """A lower bound of the distance (m) from any point of each cell of each world's map to the
     nearest wall or ground obstacle: the distance between the cell's centre and the nearest
-    blocked cell centre of :func:`tentarl.sim.geodesic.occupancy_raster`, less half a cell's
-    diagonal (a point of the cell) and half a cell (the obstacle's surface within its cell)."""
+    blocked cell centre of :func:`tentarl.sim.geodesic.occupancy_raster`, less a cell's diagonal
+    (half of it for a point of the cell, half for the obstacle's surface from the nearest centre
+    inside it)."""
     from scipy import ndimage
 
     from tentarl.sim.geodesic import occupancy_raster
@@ -268,7 +269,7 @@ def _clearance_fields(maps: list, *, resolution: float) -> _Fields:
     for spec in maps:
         if spec not in done:
             blocked, origin = occupancy_raster(spec, resolution=resolution, inflation=0.0)
-            rounding = resolution * (math.sqrt(0.5) + 0.5)
+            rounding = resolution * math.sqrt(2.0)
             done[spec] = (origin, torch.from_numpy(ndimage.distance_transform_edt(~blocked) * resolution - rounding))
     return _Fields([done[spec] for spec in maps], resolution=resolution)
 
