@@ -33,7 +33,8 @@ class EvalConfig:
             :mod:`tentarl.evaluation.oracle`; non-reacting walkers only) or ``oracle_unicycle``
             (a tighter one that keeps the robot's heading: forward only, at its top turn rate), or
             ``foresight`` (a lower bound: the real robot driven by a planner that knows the
-            walkers' future, :mod:`tentarl.evaluation.foresight`).
+            walkers' future, :mod:`tentarl.evaluation.foresight`), or ``foresight_cv`` (the same
+            planner on the walkers' exact present state, carried on at constant velocity).
         maps: map names, YAML paths or generated world names (``corridor/17@0.8``).
         suite: a test suite that replaces ``maps`` (:mod:`tentarl.evaluation.suites`): on the
             command line the config group ``suite=paper|paper_random|procedural|testing``
@@ -153,7 +154,13 @@ class EvalConfig:
             raise ValueError(f"label must be a non-empty string or null, got {self.label!r}")
         from tentarl.planners import PLANNERS
 
-        from tentarl.evaluation.oracle import ORACLE_UNICYCLE, ORACLES, check_forward_only, check_oracle_env_config
+        from tentarl.evaluation.oracle import (
+            NEED_FIXED_FUTURE,
+            ORACLE_UNICYCLE,
+            ORACLES,
+            check_forward_only,
+            check_oracle_env_config,
+        )
 
         if self.walkers_source is not None:
             from tentarl.transforms import WALKER_SOURCES
@@ -173,7 +180,7 @@ class EvalConfig:
                                  f"policy={self.policy!r} is not one")
             self.tracker = dict(self.tracker)
             tracker_with(self.tracker)  # an unknown setting or a bad value: named here
-        if self.policy in ORACLES:
+        if self.policy in NEED_FIXED_FUTURE:
             check_oracle_env_config(self.env)
         if self.robot is not None:
             if self.policy not in PLANNERS and self.policy not in ORACLES:

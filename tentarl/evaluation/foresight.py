@@ -56,15 +56,18 @@ import torch
 from torchrl.envs.utils import step_mdp
 
 from tentarl.evaluation.metrics import EpisodeLog
-from tentarl.evaluation.oracle import FORESIGHT, check_oracle_env_config
+from tentarl.evaluation.oracle import FORESIGHT, FORESIGHT_CV, check_oracle_env_config
 from tentarl.planners.base import Planner
 
-__all__ = ["FORESIGHT", "ForesightConfig", "ForesightPlanner", "WalkerFuture", "foresight_episodes",
+__all__ = ["FORESIGHT", "FORESIGHT_CV", "PREDICTIONS", "ForesightConfig", "ForesightPlanner", "WalkerFuture", "foresight_episodes",
            "record_walker_future"]
 
 # the footprint is checked against walls and obstacles as this many discs that cover it (the
 # Turtlebot3's 0.45 x 0.4 m: radius 0.214 m, reaching at most 1.4 cm beyond its sides)
 _FOOTPRINT_DISCS = 3
+
+#: what :attr:`ForesightConfig.prediction` may name
+PREDICTIONS = ("recorded", "constant_velocity")
 
 # the env's rule for a walker's heading: along its velocity, kept while it stands (NavigationEnv)
 _STANDING_SPEED = 1e-3
@@ -85,6 +88,10 @@ class ForesightConfig:
         resolution: cell size of the static raster and the geodesic field (m).
         substeps: integration steps of the drive model per action.
         walkers: the walkers checked per world and step: those nearest the robot over the horizon.
+        prediction: where the planner expects the walkers: ``"recorded"`` (their recorded
+            future, :func:`record_walker_future`: the lower bound) or ``"constant_velocity"``
+            (each walker's present position and velocity, from the env's ground truth, carried
+            on unchanged over the horizon: what perfect sensing without foresight gives).
         seed: seed of the candidates' draws.
 
     Examples:
@@ -105,11 +112,16 @@ class ForesightConfig:
     resolution: float = 0.025
     substeps: int = 3
     walkers: int = 8
+    prediction: str = "recorded"
     seed: int = 0
 
     def __post_init__(self) -> None:
+        if self.prediction not in PREDICTIONS:
+            raise ValueError(f"ForesightConfig.prediction: unknown {self.prediction!r}; known: {list(PREDICTIONS)}")
         for f in fields(self):
             v = getattr(self, f.name)
+            if f.type in ("str", str):
+                continue
             if f.type in ("int", int):
                 low = 0 if f.name in ("mutations", "seed") else 1
                 if isinstance(v, bool) or not isinstance(v, int) or v < low:
@@ -288,16 +300,25 @@ class ForesightPlanner(Planner):
             not where ``future`` says (the envs' seeds or conditions differ, or walkers react).
     """
 
-    def __init__(self, env: Any, future: WalkerFuture, *, config: ForesightConfig | None = None) -> None:
+    def __init__(self, env: Any, future: WalkerFuture | None = None, *, config: ForesightConfig | None = None) -> None:
         base = getattr(env, "base_env", env)
         super().__init__(base.primitives, in_keys=["robot_pose", "robot_velocity", "goal", "pedestrians",
                                                    "pedestrians_active"])
         self.config = config or ForesightConfig()
-        if future.positions.shape[1] != base.num_envs:
+        recorded = self.config.prediction == "recorded"
+        if recorded and future is None:
+            raise ValueError("ForesightPlanner: prediction='recorded' needs the walkers' future "
+                             "(record_walker_future on an env of the same seed)")
+        if not recorded and future is not None:
+            raise ValueError(f"ForesightPlanner: prediction={self.config.prediction!r} reads the walkers' present "
+                             "state; give no future")
+        if future is not None and future.positions.shape[1] != base.num_envs:
             raise ValueError(f"future: {future.positions.shape[1]} worlds recorded for an env of {base.num_envs}")
         cfg = base.config
         self.future = future
         self.maps = list(base.maps)
+        self.half_size = torch.tensor([[m.pedestrian_size[0] / 2, m.pedestrian_size[1] / 2] for m in self.maps],
+                                      dtype=torch.float64)
         self.dt = float(cfg.action_duration)
         self.near = float(cfg.failure_distance) + self.config.margin
         self.goal_tolerance = float(cfg.goal_tolerance)
@@ -379,10 +400,23 @@ class ForesightPlanner(Planner):
             out.append(torch.stack([x, y, yaw], dim=-1))
         return torch.stack(out, dim=2), command
 
-    def _walker_failures(self, lidar: torch.Tensor, poses: torch.Tensor) -> torch.Tensor:
+    def _expected_walkers(self, tensordict: Any) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Where the walkers will be after each action of the horizon: ``[N, H, P, 2]`` positions,
+        ``[N, H, P]`` headings and active flags (recorded, or carried on at constant velocity)."""
+        h = self.config.horizon
+        if self.future is not None:
+            return self.future.window(self.steps + 1, h)
+        peds, active = _walker_rows(tensordict)
+        ahead = torch.arange(1, h + 1, dtype=torch.float64)[None, :, None, None] * self.dt
+        pos = peds[:, None, :, :2] + ahead * peds[:, None, :, 2:4]
+        yaw = _heading(peds, torch.zeros(peds.shape[:2], dtype=torch.float64))[:, None].expand(-1, h, -1)
+        return pos, yaw, active[:, None].expand(-1, h, -1)
+
+    def _walker_failures(self, lidar: torch.Tensor, poses: torch.Tensor,
+                         walkers: tuple[torch.Tensor, torch.Tensor, torch.Tensor]) -> torch.Tensor:
         """``[N, K, H]`` whether a walker's box (at that step) comes within ``near`` of the LiDAR or
         within ``margin`` of the footprint."""
-        pos, yaw, active = self.future.window(self.steps + 1, self.config.horizon)  # [N, H, P, ...]
+        pos, yaw, active = walkers  # [N, H, P, ...]
         n, k, h = lidar.shape[:3]
         if pos.shape[2] == 0 or not bool(active.any()):
             return torch.zeros(n, k, h, dtype=torch.bool)
@@ -393,7 +427,7 @@ class ForesightPlanner(Planner):
         take = nearest[:, None, :].expand(n, h, m)
         pos = pos.gather(2, take[..., None].expand(n, h, m, 2))[:, None]  # [N, 1, H, M, 2]
         yaw, active = yaw.gather(2, take)[:, None], active.gather(2, take)[:, None]  # [N, 1, H, M]
-        half = self.future.half_size[:, None, None, None, :]  # [N, 1, 1, 1, 2]
+        half = self.half_size[:, None, None, None, :]  # [N, 1, 1, 1, 2]
         # the LiDAR to each walker's box, in the walker's frame
         d = lidar[:, :, :, None, :] - pos
         c, s = torch.cos(yaw), torch.sin(yaw)
@@ -418,7 +452,8 @@ class ForesightPlanner(Planner):
         return hit.any(-1)
 
     def plan(self, tensordict: Any) -> torch.Tensor:
-        self._check_walkers(tensordict)
+        if self.future is not None:
+            self._check_walkers(tensordict)
         pose = tensordict.get("robot_pose").to(torch.float64).cpu()
         velocity = tensordict.get("robot_velocity").to(torch.float64).cpu()
         goal = tensordict.get("goal").to(torch.float64).cpu()
@@ -432,7 +467,7 @@ class ForesightPlanner(Planner):
         room = self.clearance(points)  # [N, K, H, 1 + D]
         lidar = points[..., 0, :]
         bad = (room[..., 0] < self.near) | (room[..., 1:] < self.disc_radius + self.config.margin).any(-1) \
-            | self._walker_failures(lidar, poses)
+            | self._walker_failures(lidar, poses, self._expected_walkers(tensordict))
         steps = torch.arange(h)
         first_bad = torch.where(bad, steps, h).min(dim=-1).values
         arrived = (poses[..., :2] - goal[:, None, None]).norm(dim=-1) <= self.goal_tolerance - 0.02
@@ -450,7 +485,7 @@ class ForesightPlanner(Planner):
         return chosen[:, 0]
 
 
-def foresight_episodes(record_env: Any, env: Any, *, map_name: str = "", max_steps: int | None = None,
+def foresight_episodes(record_env: Any | None, env: Any, *, map_name: str = "", max_steps: int | None = None,
                        config: ForesightConfig | None = None, spl_reference: str = "geodesic",
                        spl_inflation: float = 0.2) -> list[EpisodeLog]:
     """One episode per world of ``env`` driven by :class:`ForesightPlanner`.
@@ -458,6 +493,7 @@ def foresight_episodes(record_env: Any, env: Any, *, map_name: str = "", max_ste
     Args:
         record_env: an env of the same maps, seed and conditions as ``env``, stepped first to
             record the walkers' future (:func:`record_walker_future`); left reset and stepped.
+            ``None`` with ``config.prediction="constant_velocity"`` (nothing is recorded).
         env: the env the planner drives (its episodes are the evaluation's).
         map_name, max_steps, spl_reference, spl_inflation: as in :func:`tentarl.evaluation.run_episodes`.
         config: the planner's settings.
@@ -470,7 +506,8 @@ def foresight_episodes(record_env: Any, env: Any, *, map_name: str = "", max_ste
 
     base = getattr(env, "base_env", env)
     limit = base.config.max_steps if max_steps is None else min(int(max_steps), base.config.max_steps)
-    future = record_walker_future(record_env, steps=limit)
+    config = config or ForesightConfig()
+    future = record_walker_future(record_env, steps=limit) if config.prediction == "recorded" else None
     planner = ForesightPlanner(env, future, config=config)
     return run_episodes(env, planner, map_name=map_name, max_steps=limit, spl_reference=spl_reference,
                         spl_inflation=spl_inflation)

@@ -68,7 +68,7 @@ from torchrl.envs.utils import step_mdp
 
 from tentarl.evaluation.metrics import EpisodeLog
 
-__all__ = ["FORESIGHT", "ORACLE", "ORACLES", "ORACLE_UNICYCLE", "OracleRobot", "SpaceTimeReach", "UnicycleReach",
+__all__ = ["FORESIGHT", "FORESIGHT_CV", "NEED_FIXED_FUTURE", "ORACLE", "ORACLES", "ORACLE_UNICYCLE", "OracleRobot", "SpaceTimeReach", "UnicycleReach",
            "check_forward_only", "check_oracle_env_config", "grow", "heading_kernels", "oracle_episodes", "step_half_widths"]
 
 #: the ``policy=`` name of the oracle (the relaxed robot moves in any direction)
@@ -78,9 +78,16 @@ ORACLE_UNICYCLE = "oracle_unicycle"
 #: the ``policy=`` name of the lower bound of :mod:`tentarl.evaluation.foresight`: the real robot in
 #: the real env, driven by a planner that knows the walkers' future
 FORESIGHT = "foresight"
-#: every ``policy=`` name that knows the walkers' future, with the kinematics of the robot it
-#: moves: :meth:`OracleRobot.of_env`'s for the two upper bounds, ``"real"`` for :data:`FORESIGHT`
-ORACLES = {ORACLE: "any", ORACLE_UNICYCLE: "unicycle", FORESIGHT: "real"}
+#: the ``policy=`` name of the same planner on the walkers' present state, carried on at constant
+#: velocity (the env's ground truth, no foresight: what perfect sensing without prediction gives)
+FORESIGHT_CV = "foresight_cv"
+#: every ``policy=`` name that reads what no sensor gives (the walkers' future, or their exact
+#: state), with the kinematics of the robot it moves: :meth:`OracleRobot.of_env`'s for the two
+#: upper bounds, ``"real"`` for the planners of :mod:`tentarl.evaluation.foresight`
+ORACLES = {ORACLE: "any", ORACLE_UNICYCLE: "unicycle", FORESIGHT: "real", FORESIGHT_CV: "real"}
+#: the names of :data:`ORACLES` that read the walkers' future, fixed by the seed only when the
+#: walkers do not react to the robot
+NEED_FIXED_FUTURE = (ORACLE, ORACLE_UNICYCLE, FORESIGHT)
 
 
 def check_forward_only(slowest: float) -> None:
@@ -117,7 +124,7 @@ def check_oracle_env_config(config: Any) -> None:
         ValueError: policy=oracle, oracle_unicycle and foresight need walkers that do not react to the robot (their future is then fixed by the seed); got env.pedestrians_react_to_robot=true
     """
     if config is not None and config.pedestrians_react_to_robot:
-        names = list(ORACLES)
+        names = list(NEED_FIXED_FUTURE)
         raise ValueError(f"policy={', '.join(names[:-1])} and {names[-1]} need walkers that do not "
                          "react to the robot (their future is then fixed by the seed); got "
                          "env.pedestrians_react_to_robot=true")

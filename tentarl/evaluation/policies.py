@@ -11,7 +11,8 @@ raw :class:`tentarl.envs.NavigationEnv` for a planner; ``recipe=`` the checkpoin
   (whether any robot could have won each episode, knowing the walkers' future; the second keeps
   the robot's heading: forward only, at its top turn rate);
 * ``foresight``: the lower bound of :mod:`tentarl.evaluation.foresight` (the real robot, driven by
-  a planner that knows the walkers' future);
+  a planner that knows the walkers' future); ``foresight_cv``: the same planner on the walkers'
+  exact present state, carried on at constant velocity;
 * anything else: a run folder of ``tentarl-train`` (holding ``checkpoint.pt``) or a checkpoint
   file, loaded with ``weights_only=True``: its ``"policy"`` weights and ``"policy_spec"`` are
   needed. The learned policy acts greedily (the most likely action).
@@ -23,7 +24,7 @@ Examples:
     >>> resolve_policy("/no/such/run")
     Traceback (most recent call last):
     ...
-    tentarl.training.checkpoint.CheckpointError: checkpoint '/no/such/run' does not exist (give a tentarl-train run folder, a checkpoint file, pretrained:NAME, one of ['foresight', 'oracle', 'oracle_unicycle'] (the oracles) or one of ['dwa', 'teb', 'tentabot_heuristic'] (the planners))
+    tentarl.training.checkpoint.CheckpointError: checkpoint '/no/such/run' does not exist (give a tentarl-train run folder, a checkpoint file, pretrained:NAME, one of ['foresight', 'foresight_cv', 'oracle', 'oracle_unicycle'] (the oracles) or one of ['dwa', 'teb', 'tentabot_heuristic'] (the planners))
 """
 
 from __future__ import annotations
@@ -125,10 +126,11 @@ class PolicySource:
         """The env of ``num_envs`` worlds on ``maps`` for this policy (``options``: EnvConfig fields)."""
         from tentarl.envs import make_env
 
-        if self.kind == "oracle":  # the walkers' future, no sensor of its own: the LiDAR only
-            from tentarl.evaluation.oracle import check_oracle_env_config
+        if self.kind == "oracle":  # the walkers' future or state, no sensor of its own: the LiDAR only
+            from tentarl.evaluation.oracle import NEED_FIXED_FUTURE, check_oracle_env_config
 
-            check_oracle_env_config(self.env_config)
+            if self.name in NEED_FIXED_FUTURE:
+                check_oracle_env_config(self.env_config)
             options.setdefault("use_depth_camera", False)
             return make_env(map=maps, robot=self.robot, num_envs=num_envs, seed=seed, config=self.env_config,
                             **options)

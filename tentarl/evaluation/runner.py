@@ -25,7 +25,7 @@ import torch
 from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 
 from tentarl.evaluation.metrics import FAILURE_CAUSES, OUTCOMES, EpisodeLog
-from tentarl.evaluation.oracle import FORESIGHT
+from tentarl.evaluation.oracle import FORESIGHT, FORESIGHT_CV
 from tentarl.evaluation.policies import PolicySource
 
 __all__ = [
@@ -478,6 +478,11 @@ def evaluate_maps(
                     envs.append(source.make_env(name, num_envs=episodes, seed=int(seeds[first + k]), **opts))
                 logs = [foresight_episodes(rec, env, map_name=label)
                         for rec, env, label in zip(recorded, envs[len(chunk):], labels)]
+            elif source.name == FORESIGHT_CV:  # the same planner on the walkers' present state
+                from tentarl.evaluation.foresight import ForesightConfig, foresight_episodes
+
+                config = ForesightConfig(prediction="constant_velocity")
+                logs = [foresight_episodes(None, env, map_name=label, config=config) for env, label in zip(envs, labels)]
             elif source.kind == "oracle":  # the upper bounds: no policy, the walkers' known future
                 from tentarl.evaluation.oracle import ORACLES, oracle_episodes
 
