@@ -32,6 +32,7 @@ from tentarl.sim.maps import map_from_dict
     ("margin", -0.1, "margin must be a finite number >= 0"),
     ("resolution", float("nan"), "resolution must be a finite number > 0"),
     ("piece", 3, r"piece \(3\) must divide horizon \(20\)"),
+    ("prediction", "kalman", r"prediction: unknown 'kalman'; known: \['recorded', 'constant_velocity'\]"),
 ])
 def test_bad_settings_are_refused_by_name(field, value, message):
     with pytest.raises(ValueError, match=message):
@@ -122,13 +123,13 @@ def test_the_footprint_check_holds_every_walker_box_within_the_margin_and_none_f
     walker = torch.rand(horizon + 1, 1, 1, 2, generator=g, dtype=torch.float64) * 1.4 - 0.7
     walker_yaw = torch.rand(horizon + 1, 1, 1, generator=g, dtype=torch.float64) * 2 * math.pi
     half = torch.tensor([[0.2, 0.12]], dtype=torch.float64)
-    future = WalkerFuture(positions=walker, yaw=walker_yaw, active=torch.ones(horizon + 1, 1, 1, dtype=torch.bool),
-                          half_size=half)
+    future = WalkerFuture(positions=walker, yaw=walker_yaw, active=torch.ones(horizon + 1, 1, 1, dtype=torch.bool))
     planner = ForesightPlanner(env, future, config=ForesightConfig(horizon=horizon, piece=2, margin=margin))
     planner.near = -1.0  # the footprint alone
+    planner.half_size = half  # a walker longer than wide, so that its heading matters
     poses = torch.cat([torch.rand(1, cases, horizon, 2, generator=g, dtype=torch.float64) * 0.4 - 0.2,
                        torch.rand(1, cases, horizon, 1, generator=g, dtype=torch.float64) * 2 * math.pi], dim=-1)
-    hit = planner._walker_failures(poses[..., :2], poses)[0]  # [K, H]
+    hit = planner._walker_failures(poses[..., :2], poses, future.window(1, horizon))[0]  # [K, H]
     (x0, x1), (y0, y1) = planner.footprint
     checked = 0
     for k in range(cases):
@@ -176,6 +177,28 @@ def test_foresight_wins_and_the_oracle_wins_every_episode_it_wins_no_later():
             assert o.success and o.steps <= f.steps, (f, o)
 
 
+def test_constant_velocity_carries_each_walker_on_and_needs_no_future():
+    from tensordict import TensorDict
+
+    env = make_env(map="t0d", num_envs=1, seed=0, use_depth_camera=False)
+    config = ForesightConfig(horizon=4, piece=2, prediction="constant_velocity")
+    future = record_walker_future(make_env(map="t0d", num_envs=1, seed=0, max_steps=10, use_depth_camera=False), steps=5)
+    with pytest.raises(ValueError, match="reads the walkers' present state; give no future"):
+        ForesightPlanner(env, future, config=config)
+    with pytest.raises(ValueError, match="prediction='recorded' needs the walkers' future"):
+        ForesightPlanner(env)
+    planner = ForesightPlanner(env, config=config)
+    peds = torch.tensor([[[1.0, 2.0, 0.5, -1.0], [0.0, 0.0, 0.0, 0.0]]])
+    td = TensorDict({"pedestrians": peds, "pedestrians_active": torch.tensor([[True, False]])}, batch_size=[1])
+    pos, yaw, active = planner._expected_walkers(td)
+    dt = env.config.action_duration
+    assert pos.shape == (1, 4, 2, 2) and active.shape == (1, 4, 2)
+    expected = torch.tensor([[1.0 + 0.5 * dt * k, 2.0 - dt * k] for k in range(1, 5)], dtype=torch.float64)
+    assert torch.allclose(pos[0, :, 0], expected)
+    assert yaw[0, :, 0].tolist() == pytest.approx([math.atan2(-1.0, 0.5)] * 4)
+    assert active[0, :, 0].all() and not active[0, :, 1].any()
+
+
 def test_tentarl_eval_runs_foresight_and_refuses_reacting_walkers(tmp_path, capsys):
     out = tmp_path / "foresight"
     evaluate(["policy=foresight", "maps=[t0s]", "episodes=2", "max_steps=150", "plots=false", f"output_dir={out}"])
@@ -185,3 +208,8 @@ def test_tentarl_eval_runs_foresight_and_refuses_reacting_walkers(tmp_path, caps
         evaluate(["policy=foresight", "maps=[t0d]", "env.pedestrians_react_to_robot=true"])
     assert info.value.code == 2
     assert "foresight need walkers that do not react" in capsys.readouterr().err
+    # without foresight, walkers that react are fine: the planner reads their present state
+    evaluate(["policy=foresight_cv", "maps=[t0d]", "episodes=2", "max_steps=150", "plots=false",
+              "env.pedestrians_react_to_robot=true", f"output_dir={tmp_path / 'cv'}"])
+    rows = json.loads((tmp_path / "cv" / "results.json").read_text())["rows"]
+    assert rows[0]["policy"] == "foresight_cv"

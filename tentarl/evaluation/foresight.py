@@ -143,13 +143,11 @@ class WalkerFuture:
         positions: ``[T, N, P, 2]`` centres (m, map frame).
         yaw: ``[T, N, P]`` headings of their boxes (rad).
         active: ``[T, N, P]`` bool.
-        half_size: ``[N, 2]`` half the box's ``(sx, sy)`` per world (the map's ``pedestrian_size``).
     """
 
     positions: torch.Tensor
     yaw: torch.Tensor
     active: torch.Tensor
-    half_size: torch.Tensor
 
     @property
     def steps(self) -> int:
@@ -207,9 +205,7 @@ def record_walker_future(env: Any, *, steps: int) -> WalkerFuture:
         positions.append(peds[..., :2])
         headings.append(yaw)
         actives.append(active)
-    half = torch.tensor([[m.pedestrian_size[0] / 2, m.pedestrian_size[1] / 2] for m in base.maps], dtype=torch.float64)
-    return WalkerFuture(positions=torch.stack(positions), yaw=torch.stack(headings), active=torch.stack(actives),
-                        half_size=half)
+    return WalkerFuture(positions=torch.stack(positions), yaw=torch.stack(headings), active=torch.stack(actives))
 
 
 def _heading(peds: torch.Tensor, previous: torch.Tensor) -> torch.Tensor:
