@@ -38,6 +38,12 @@ Run it as a policy: ``tentarl-eval policy=foresight suite=procedural 'families=[
 max_steps=800`` writes the same files as any policy. Reacting walkers
 (``env.pedestrians_react_to_robot=true``) are refused, as for the oracles.
 
+``policy=foresight_cv`` is the same planner without the foresight
+(``ForesightConfig(prediction="constant_velocity")``): it reads each walker's exact present
+position and velocity from the env (ground truth, not a sensor) and expects it to carry on at
+that velocity over the horizon. It records nothing, so it also runs on reacting walkers. Between
+the two lies what knowing the walkers' future is worth to this planner.
+
 Examples:
     >>> from tentarl.envs import make_env
     >>> from tentarl.evaluation.foresight import ForesightConfig, foresight_episodes
