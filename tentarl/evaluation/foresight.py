@@ -65,8 +65,8 @@ from tentarl.evaluation.metrics import EpisodeLog
 from tentarl.evaluation.oracle import FORESIGHT, FORESIGHT_CV, check_oracle_env_config
 from tentarl.planners.base import Planner
 
-__all__ = ["FORESIGHT", "FORESIGHT_CV", "PREDICTIONS", "ForesightConfig", "ForesightPlanner", "WalkerFuture", "foresight_episodes",
-           "record_walker_future"]
+__all__ = ["FORESIGHT", "FORESIGHT_CV", "PREDICTIONS", "ForesightConfig", "ForesightPlanner", "WalkerFuture",
+           "foresight_episodes", "record_walker_future"]
 
 # the footprint is checked against walls and obstacles as this many discs that cover it (the
 # Turtlebot3's 0.45 x 0.4 m: radius 0.214 m, reaching at most 1.4 cm beyond its sides)

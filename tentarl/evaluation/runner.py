@@ -470,7 +470,8 @@ def evaluate_maps(
         try:
             for k, name in enumerate(chunk):
                 envs.append(source.make_env(name, num_envs=episodes, seed=int(seeds[first + k]), **opts))
-            if source.name == FORESIGHT:  # the lower bound: a second env of the same seed, driven knowing the first's walkers
+            if source.kind == "oracle" and source.name == FORESIGHT:
+                # the lower bound: a second env of the same seed, driven knowing the first's walkers
                 from tentarl.evaluation.foresight import foresight_episodes
 
                 recorded = list(envs)
@@ -478,11 +479,13 @@ def evaluate_maps(
                     envs.append(source.make_env(name, num_envs=episodes, seed=int(seeds[first + k]), **opts))
                 logs = [foresight_episodes(rec, env, map_name=label)
                         for rec, env, label in zip(recorded, envs[len(chunk):], labels)]
-            elif source.name == FORESIGHT_CV:  # the same planner on the walkers' present state
+            elif source.kind == "oracle" and source.name == FORESIGHT_CV:
+                # the same planner on the walkers' present state, carried on at constant velocity
                 from tentarl.evaluation.foresight import ForesightConfig, foresight_episodes
 
                 config = ForesightConfig(prediction="constant_velocity")
-                logs = [foresight_episodes(None, env, map_name=label, config=config) for env, label in zip(envs, labels)]
+                logs = [foresight_episodes(None, env, map_name=label, config=config)
+                        for env, label in zip(envs, labels)]
             elif source.kind == "oracle":  # the upper bounds: no policy, the walkers' known future
                 from tentarl.evaluation.oracle import ORACLES, oracle_episodes
 
