@@ -213,3 +213,22 @@ def test_tentarl_eval_runs_foresight_and_refuses_reacting_walkers(tmp_path, caps
               "env.pedestrians_react_to_robot=true", f"output_dir={tmp_path / 'cv'}"])
     rows = json.loads((tmp_path / "cv" / "results.json").read_text())["rows"]
     assert rows[0]["policy"] == "foresight_cv"
+
+
+def test_tentarl_eval_takes_foresight_settings_a_label_and_refuses_unknown_ones(tmp_path, capsys):
+    out = tmp_path / "short"
+    evaluate(["policy=foresight", "foresight.horizon=8", "foresight.samples=32", "label=short_horizon", "maps=[t0s]",
+              "episodes=1", "max_steps=120", "plots=false", f"output_dir={out}"])
+    config = json.loads((out / "config.json").read_text())
+    assert config["planner_config"]["horizon"] == 8 and config["planner_config"]["prediction"] == "recorded"
+    assert json.loads((out / "results.json").read_text())["rows"][0]["policy"] == "short_horizon"
+    for bad, message in [("foresight.horizn=8", "unknown setting 'horizn'"),
+                         ("foresight.prediction=recorded", "foresight.prediction is set by the policy"),
+                         ("foresight.piece=3", r"piece (3) must divide horizon (20)")]:
+        with pytest.raises(SystemExit) as info:
+            evaluate(["policy=foresight", bad, "maps=[t0s]"])
+        assert info.value.code == 2
+        assert message in capsys.readouterr().err
+    with pytest.raises(SystemExit) as info:
+        evaluate(["policy=dwa", "foresight.horizon=8", "maps=[t0s]"])
+    assert info.value.code == 2 and "not policy='dwa'" in capsys.readouterr().err

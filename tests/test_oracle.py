@@ -273,3 +273,12 @@ def test_tentarl_eval_runs_the_unicycle_oracle_and_refuses_a_reversing_robot(tmp
     assert info.value.code == 2
     err = capsys.readouterr().err
     assert "robot='turtlebot3_reverse'" in err and "drives forward only" in err and "v = -0.235" in err
+
+
+def test_a_relabelled_oracle_still_runs_as_its_policy(tmp_path):
+    """``label=`` renames the policy in tables and files; the oracle it runs is still ``policy=``'s."""
+    out = tmp_path / "upper"
+    evaluate(["policy=oracle_unicycle", "label=upper_bound", "maps=[t0d]", "episodes=1", "max_steps=100",
+              "plots=false", f"output_dir={out}"])
+    rows = json.loads((out / "results.json").read_text())["rows"]
+    assert rows[0]["policy"] == "upper_bound" and rows[0]["episodes"] == 1

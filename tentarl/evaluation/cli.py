@@ -60,6 +60,12 @@ def run_evaluation(config: Any, *, echo: Any = print) -> dict[str, Any]:
         source.use_walkers_source(config.walkers_source)
     if config.tracker:
         source.use_tracker(config.tracker)
+    from tentarl.evaluation.oracle import FORESIGHT, FORESIGHT_CV
+
+    if config.policy in (FORESIGHT, FORESIGHT_CV):
+        from tentarl.evaluation.foresight import ForesightConfig
+
+        source.planner_config = ForesightConfig.for_policy(config.policy, config.foresight)
     if config.label is not None:
         source.name = config.label
     safe = source.name.replace("pretrained:", "pretrained-").replace("/", "_")

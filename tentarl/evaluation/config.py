@@ -76,6 +76,9 @@ class EvalConfig:
             people tracker's settings to change in this evaluation
             (:class:`~tentarl.transforms.tracking.TrackerConfig` fields, ``tracker.splits=1`` on the
             command line); the others stay as the checkpoint trained with. Empty: as trained.
+        foresight: ``policy=foresight`` or ``foresight_cv``: the planner's settings to change
+            (:class:`~tentarl.evaluation.foresight.ForesightConfig` fields but ``prediction``,
+            ``foresight.horizon=30`` on the command line). Empty: its defaults.
 
     Examples:
         >>> from tentarl.evaluation.config import EvalConfig
@@ -105,6 +108,7 @@ class EvalConfig:
     robot: str | None = None
     walkers_source: str | None = None
     tracker: dict[str, Any] = field(default_factory=dict)
+    foresight: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not self.policy:
@@ -180,6 +184,15 @@ class EvalConfig:
                                  f"policy={self.policy!r} is not one")
             self.tracker = dict(self.tracker)
             tracker_with(self.tracker)  # an unknown setting or a bad value: named here
+        if self.foresight:
+            from omegaconf import DictConfig, OmegaConf
+
+            from tentarl.evaluation.foresight import ForesightConfig
+
+            if isinstance(self.foresight, DictConfig):
+                self.foresight = OmegaConf.to_container(self.foresight, resolve=True)
+            self.foresight = dict(self.foresight)
+            ForesightConfig.for_policy(self.policy, self.foresight)  # another policy, an unknown setting: named here
         if self.policy in NEED_FIXED_FUTURE:
             check_oracle_env_config(self.env)
         if self.robot is not None:
@@ -277,14 +290,15 @@ def tracker_with(changes: dict[str, Any], base: Any = None):
 
 def eval_overrides(overrides: Sequence[str]) -> list[str]:
     """``tentarl-eval``'s command line as hydra composes it: :func:`planner_overrides`, and
-    ``tracker.<field>=value`` as the addition to the (empty) ``tracker`` mapping it is.
+    ``tracker.<field>=value`` and ``foresight.<field>=value`` as the additions to the (empty)
+    ``tracker`` and ``foresight`` mappings they are.
 
     Examples:
         >>> from tentarl.evaluation.config import eval_overrides
         >>> eval_overrides(["policy=RUN", "tracker.splits=1"])
         ['policy=RUN', '+tracker.splits=1']
     """
-    return [f"+{o}" if o.startswith("tracker.") else o for o in planner_overrides(overrides)]
+    return [f"+{o}" if o.startswith(("tracker.", "foresight.")) else o for o in planner_overrides(overrides)]
 
 
 def compose_eval_config(overrides: Sequence[str] = ()):

@@ -140,6 +140,36 @@ class ForesightConfig:
         if self.horizon % self.piece:
             raise ValueError(f"ForesightConfig.piece ({self.piece}) must divide horizon ({self.horizon})")
 
+    @classmethod
+    def for_policy(cls, policy: str, changes: dict[str, Any] | None = None) -> ForesightConfig:
+        """The settings of ``policy=foresight`` or ``foresight_cv`` with ``changes`` (``foresight.<field>=value``).
+
+        Raises:
+            ValueError: another policy, an unknown setting (naming the known ones), ``prediction``
+                (the policy's name sets it) or a bad value.
+
+        Examples:
+            >>> from tentarl.evaluation.foresight import ForesightConfig
+            >>> ForesightConfig.for_policy("foresight_cv", {"horizon": 30, "piece": 5}).prediction
+            'constant_velocity'
+            >>> ForesightConfig.for_policy("foresight", {"horizn": 30})  # doctest: +ELLIPSIS
+            Traceback (most recent call last):
+            ...
+            ValueError: foresight: unknown setting 'horizn'; known: ['horizon', 'piece', ...]
+        """
+        names = {FORESIGHT: "recorded", FORESIGHT_CV: "constant_velocity"}
+        if policy not in names:
+            raise ValueError(f"foresight: {dict(changes or {})!r} is for policy={FORESIGHT} or {FORESIGHT_CV}, "
+                             f"not policy={policy!r}")
+        known = [f.name for f in fields(cls) if f.name != "prediction"]
+        for key in changes or {}:
+            if key == "prediction":
+                raise ValueError(f"foresight.prediction is set by the policy: policy={FORESIGHT} (recorded) or "
+                                 f"policy={FORESIGHT_CV} (constant_velocity)")
+            if key not in known:
+                raise ValueError(f"foresight: unknown setting {key!r}; known: {known}")
+        return cls(prediction=names[policy], **dict(changes or {}))
+
 
 @dataclass(frozen=True)
 class WalkerFuture:

@@ -87,7 +87,7 @@ class PolicySource:
         name: a short name for tables and file names (planner name, recipe or ``pretrained:NAME``).
         kind: ``"planner"``, ``"checkpoint"`` or ``"oracle"`` (the upper bound of
             :mod:`tentarl.evaluation.oracle`, ``policy=oracle``).
-        planner: the planner name (planners only).
+        planner: the planner's or the oracle's name (``policy=`` as given; ``name`` may be relabelled).
         planner_config: the planner's config dataclass (planners only).
         checkpoint: the checkpoint file (learned policies only).
         spec: the checkpoint's :class:`~tentarl.models.PolicySpec` (learned policies only).
@@ -129,7 +129,7 @@ class PolicySource:
         if self.kind == "oracle":  # the walkers' future or state, no sensor of its own: the LiDAR only
             from tentarl.evaluation.oracle import NEED_FIXED_FUTURE, check_oracle_env_config
 
-            if self.name in NEED_FIXED_FUTURE:
+            if self.planner in NEED_FIXED_FUTURE:
                 check_oracle_env_config(self.env_config)
             options.setdefault("use_depth_camera", False)
             return make_env(map=maps, robot=self.robot, num_envs=num_envs, seed=seed, config=self.env_config,
@@ -238,7 +238,7 @@ def resolve_policy(spec: str, *, planner_overrides: Any = None, robot: str | Non
     if not isinstance(spec, str) or not spec:
         raise ValueError(f"policy must be a non-empty string, got {spec!r}")
     if spec in ORACLES:
-        return PolicySource(name=spec, kind="oracle", robot_choice=robot)
+        return PolicySource(name=spec, kind="oracle", planner=spec, robot_choice=robot)
     if spec in PLANNERS:
         cfg = planner_overrides
         if cfg is None or isinstance(cfg, Mapping):

@@ -403,6 +403,16 @@ def run_episodes(
                                  record_pedestrians=record_pedestrians)[0]
 
 
+def _foresight_config(source: PolicySource):
+    """The :class:`~tentarl.evaluation.foresight.ForesightConfig` of a foresight policy: the one it
+    carries (``tentarl-eval foresight.<field>=value``), else the defaults of its name."""
+    from tentarl.evaluation.foresight import ForesightConfig
+
+    if isinstance(source.planner_config, ForesightConfig):
+        return source.planner_config
+    return ForesightConfig.for_policy(source.planner)
+
+
 def evaluate_maps(
     source: PolicySource,
     maps: Sequence[str],
@@ -470,26 +480,25 @@ def evaluate_maps(
         try:
             for k, name in enumerate(chunk):
                 envs.append(source.make_env(name, num_envs=episodes, seed=int(seeds[first + k]), **opts))
-            if source.kind == "oracle" and source.name == FORESIGHT:
+            if source.kind == "oracle" and source.planner == FORESIGHT:
                 # the lower bound: a second env of the same seed, driven knowing the first's walkers
                 from tentarl.evaluation.foresight import foresight_episodes
 
                 recorded = list(envs)
                 for k, name in enumerate(chunk):
                     envs.append(source.make_env(name, num_envs=episodes, seed=int(seeds[first + k]), **opts))
-                logs = [foresight_episodes(rec, env, map_name=label)
+                logs = [foresight_episodes(rec, env, map_name=label, config=_foresight_config(source))
                         for rec, env, label in zip(recorded, envs[len(chunk):], labels)]
-            elif source.kind == "oracle" and source.name == FORESIGHT_CV:
+            elif source.kind == "oracle" and source.planner == FORESIGHT_CV:
                 # the same planner on the walkers' present state, carried on at constant velocity
-                from tentarl.evaluation.foresight import ForesightConfig, foresight_episodes
+                from tentarl.evaluation.foresight import foresight_episodes
 
-                config = ForesightConfig(prediction="constant_velocity")
-                logs = [foresight_episodes(None, env, map_name=label, config=config)
+                logs = [foresight_episodes(None, env, map_name=label, config=_foresight_config(source))
                         for env, label in zip(envs, labels)]
             elif source.kind == "oracle":  # the upper bounds: no policy, the walkers' known future
                 from tentarl.evaluation.oracle import ORACLES, oracle_episodes
 
-                logs = [oracle_episodes(env, map_name=label, kinematics=ORACLES[source.name])
+                logs = [oracle_episodes(env, map_name=label, kinematics=ORACLES[source.planner])
                         for env, label in zip(envs, labels)]
             else:
                 logs = run_episodes_together(envs, source.make_policy(envs[0]), map_names=labels)
