@@ -22,7 +22,7 @@ from tentarl.evaluation.foresight import (
     record_walker_future,
 )
 from tentarl.evaluation.oracle import oracle_episodes
-from tentarl.sim.maps import map_from_dict
+from test_oracle import _room
 
 
 @pytest.mark.parametrize("field, value, message", [
@@ -46,18 +46,6 @@ def test_the_discs_cover_the_footprint_and_reach_little_beyond_its_sides():
     points = torch.stack([xs, ys], -1).reshape(-1, 2)
     assert bool(((points[:, None] - centres).norm(dim=-1).min(dim=1).values <= radius + 1e-12).all())
     assert radius - 0.2 < 0.015  # at most 1.5 cm beyond the sides of the Turtlebot3's 0.4 m
-
-
-def _room(obstacles=()):
-    return map_from_dict({
-        "name": "room", "bounds": [[0, 6], [0, 4]],
-        "start_regions": [{"x": [1, 1], "y": [2, 2]}], "goal_regions": [{"x": [5, 5], "y": [2, 2]}],
-        "walls": [{"name": "south", "center": [3, -0.1], "size": [6.4, 0.2, 1]},
-                  {"name": "north", "center": [3, 4.1], "size": [6.4, 0.2, 1]},
-                  {"name": "west", "center": [-0.1, 2], "size": [0.2, 4.4, 1]},
-                  {"name": "east", "center": [6.1, 2], "size": [0.2, 4.4, 1]}],
-        "obstacles": list(obstacles), "pedestrians": [],
-    })
 
 
 def test_the_clearance_field_never_exceeds_the_distance_to_a_wall_or_an_obstacle():
@@ -199,16 +187,9 @@ def test_constant_velocity_carries_each_walker_on_and_needs_no_future():
     assert active[0, :, 0].all() and not active[0, :, 1].any()
 
 
-def test_tentarl_eval_runs_foresight_and_refuses_reacting_walkers(tmp_path, capsys):
-    out = tmp_path / "foresight"
-    evaluate(["policy=foresight", "maps=[t0s]", "episodes=2", "max_steps=150", "plots=false", f"output_dir={out}"])
-    rows = json.loads((out / "results.json").read_text())["rows"]
-    assert rows[0]["policy"] == "foresight" and rows[0]["success_rate"] == 1.0
-    with pytest.raises(SystemExit) as info:
-        evaluate(["policy=foresight", "maps=[t0d]", "env.pedestrians_react_to_robot=true"])
-    assert info.value.code == 2
-    assert "foresight need walkers that do not react" in capsys.readouterr().err
-    # without foresight, walkers that react are fine: the planner reads their present state
+def test_tentarl_eval_runs_foresight_cv_on_walkers_that_react(tmp_path):
+    """Without foresight, walkers that react are fine: the planner reads their present state
+    (``policy=foresight`` refuses them: tests/test_oracle.py)."""
     evaluate(["policy=foresight_cv", "maps=[t0d]", "episodes=2", "max_steps=150", "plots=false",
               "env.pedestrians_react_to_robot=true", f"output_dir={tmp_path / 'cv'}"])
     rows = json.loads((tmp_path / "cv" / "results.json").read_text())["rows"]

@@ -28,8 +28,8 @@ ROBOT = OracleRobot(speed=0.5, dt=0.15, clearance=0.2, pedestrian_clearance=0.2,
 UNICYCLE = OracleRobot(speed=0.5, dt=0.15, clearance=0.2, pedestrian_clearance=0.2, goal_tolerance=0.25, turn_rate=2.0)
 
 
-def _room():
-    """A walled 6 x 4 m room, start (1, 2) and goal (5, 2)."""
+def _room(obstacles=()):
+    """A walled 6 x 4 m room, start (1, 2) and goal (5, 2), with ``obstacles`` (map YAML entries)."""
     return map_from_dict({
         "name": "room", "bounds": [[0, 6], [0, 4]],
         "start_regions": [{"x": [1, 1], "y": [2, 2]}], "goal_regions": [{"x": [5, 5], "y": [2, 2]}],
@@ -37,7 +37,7 @@ def _room():
                   {"name": "north", "center": [3, 4.1], "size": [6.4, 0.2, 1]},
                   {"name": "west", "center": [-0.1, 2], "size": [0.2, 4.4, 1]},
                   {"name": "east", "center": [6.1, 2], "size": [0.2, 4.4, 1]}],
-        "obstacles": [], "pedestrians": [],
+        "obstacles": list(obstacles), "pedestrians": [],
     })
 
 
@@ -250,15 +250,18 @@ def test_walkers_that_react_to_the_robot_are_refused():
         resolve_policy("oracle").make_policy(env)
 
 
-def test_tentarl_eval_runs_the_oracle_and_refuses_reacting_walkers(tmp_path, capsys):
-    out = tmp_path / "oracle"
-    evaluate(["policy=oracle", "maps=[t0d]", "episodes=2", "max_steps=200", "plots=false", f"output_dir={out}"])
+@pytest.mark.parametrize("policy, world", [("oracle", "t0d"), ("foresight", "t0s")])
+def test_tentarl_eval_runs_a_bound_and_refuses_reacting_walkers(policy, world, tmp_path, capsys):
+    """The upper bound and the lower bound (tentarl.evaluation.foresight) through tentarl-eval."""
+    out = tmp_path / policy
+    evaluate([f"policy={policy}", f"maps=[{world}]", "episodes=2", "max_steps=200", "plots=false", f"output_dir={out}"])
     rows = json.loads((out / "results.json").read_text())["rows"]
-    assert rows[0]["policy"] == "oracle" and rows[0]["success_rate"] == 1.0
+    assert rows[0]["policy"] == policy and rows[0]["success_rate"] == 1.0
     with pytest.raises(SystemExit) as info:
-        evaluate(["policy=oracle", "maps=[t0d]", "env.pedestrians_react_to_robot=true"])
+        evaluate([f"policy={policy}", "maps=[t0d]", "env.pedestrians_react_to_robot=true"])
     assert info.value.code == 2
-    assert "env.pedestrians_react_to_robot=true" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "need walkers that do not react" in err and policy in err and "env.pedestrians_react_to_robot=true" in err
 
 
 def test_tentarl_eval_runs_the_unicycle_oracle_and_refuses_a_reversing_robot(tmp_path, capsys):
