@@ -85,6 +85,7 @@ from tentarl.primitives import MotionPrimitives
 from tentarl.sensors.depth import castable_pixels, depth_directions, process_depth, scatter_pixels
 from tentarl.sensors.lidar import lidar_directions, process_lidar
 from tentarl.sim.maps import MapSpec, check_map_list
+from tentarl.sim.pedestrians import walker_heading
 from tentarl.sim.robots import Robot, load_robot
 
 __all__ = ["NavigationEnv"]
@@ -344,14 +345,10 @@ class NavigationEnv(EnvBase):
             return
         sim = self.pedestrian_sim
         if self.device_resident:  # the same in torch on the device
-            vel = sim.velocities
-            speed = vel.norm(dim=-1)
-            self._ped_yaw = torch.where(speed > 1e-3, torch.atan2(vel[..., 1], vel[..., 0]), self._ped_yaw)
+            self._ped_yaw = walker_heading(sim.velocities, self._ped_yaw)
             self.physics.place_pedestrians(sim.positions, self._ped_yaw, sim.active)
             return
-        vel = sim.velocities.numpy()
-        speed = np.linalg.norm(vel, axis=-1)
-        self._ped_yaw = np.where(speed > 1e-3, np.arctan2(vel[..., 1], vel[..., 0]), self._ped_yaw)
+        self._ped_yaw = walker_heading(sim.velocities.numpy(), self._ped_yaw)
         self.physics.place_pedestrians(sim.positions.numpy(), self._ped_yaw, sim.active.numpy())
 
     def _sense(self, worlds: np.ndarray | torch.Tensor | None = None) -> dict[str, torch.Tensor]:

@@ -52,20 +52,14 @@ def run_evaluation(config: Any, *, echo: Any = print) -> dict[str, Any]:
 
     if config.threads is not None:
         torch.set_num_threads(config.threads)
-    source = resolve_policy(config.policy, planner_overrides=config.planner if config.policy in _planners() else None,
-                            robot=config.robot)
+    overrides = config.planner if config.policy in _planners() else config.foresight or None
+    source = resolve_policy(config.policy, planner_overrides=overrides, robot=config.robot)
     source.env_config = config.env_config
     source.subgoal = config.subgoal
     if config.walkers_source is not None:
         source.use_walkers_source(config.walkers_source)
     if config.tracker:
         source.use_tracker(config.tracker)
-    from tentarl.evaluation.oracle import FORESIGHT, FORESIGHT_CV
-
-    if config.policy in (FORESIGHT, FORESIGHT_CV):
-        from tentarl.evaluation.foresight import ForesightConfig
-
-        source.planner_config = ForesightConfig.for_policy(config.policy, config.foresight)
     if config.label is not None:
         source.name = config.label
     safe = source.name.replace("pretrained:", "pretrained-").replace("/", "_")

@@ -64,6 +64,8 @@ from torchrl.envs.utils import step_mdp
 from tentarl.evaluation.metrics import EpisodeLog
 from tentarl.evaluation.oracle import FORESIGHT, FORESIGHT_CV, check_oracle_env_config
 from tentarl.planners.base import Planner
+from tentarl.sim.geodesic import RasterTable
+from tentarl.sim.pedestrians import walker_heading
 
 __all__ = ["FORESIGHT", "FORESIGHT_CV", "PREDICTIONS", "ForesightConfig", "ForesightPlanner", "WalkerFuture",
            "foresight_episodes", "record_walker_future"]
@@ -75,8 +77,6 @@ _FOOTPRINT_DISCS = 3
 #: what :attr:`ForesightConfig.prediction` may name
 PREDICTIONS = ("recorded", "constant_velocity")
 
-# the env's rule for a walker's heading: along its velocity, kept while it stands (NavigationEnv)
-_STANDING_SPEED = 1e-3
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -230,23 +230,18 @@ def record_walker_future(env: Any, *, steps: int) -> WalkerFuture:
     peds, active = _walker_rows(td)
     positions, headings, actives = [peds[..., :2]], [], [active]
     yaw = torch.zeros(peds.shape[:2], dtype=torch.float64)
-    yaw = _heading(peds, yaw)
+    yaw = walker_heading(peds[..., 2:4], yaw)
     headings.append(yaw)
     action = torch.zeros(base.num_envs, dtype=torch.int64)
     for _ in range(steps):
         out = env.step(td.set("action", action))
         td = step_mdp(out)
         peds, active = _walker_rows(td)
-        yaw = _heading(peds, yaw)
+        yaw = walker_heading(peds[..., 2:4], yaw)
         positions.append(peds[..., :2])
         headings.append(yaw)
         actives.append(active)
     return WalkerFuture(positions=torch.stack(positions), yaw=torch.stack(headings), active=torch.stack(actives))
-
-
-def _heading(peds: torch.Tensor, previous: torch.Tensor) -> torch.Tensor:
-    vel = peds[..., 2:4]
-    return torch.where(vel.norm(dim=-1) > _STANDING_SPEED, torch.atan2(vel[..., 1], vel[..., 0]), previous)
 
 
 def _cover_discs(x0: float, x1: float, y0: float, y1: float, *, count: int) -> tuple[torch.Tensor, float]:
@@ -257,54 +252,29 @@ def _cover_discs(x0: float, x1: float, y0: float, y1: float, *, count: int) -> t
     return centres, math.hypot(step / 2, (y1 - y0) / 2)
 
 
-class _Fields:
-    """Rasters of values, one per world, looked up for all worlds at once (``inf`` outside a raster).
-
-    Args:
-        rasters: per world ``(origin, values)``: the world position of cell ``(0, 0)``'s centre
-            and a ``[nx, ny]`` float tensor.
-        resolution: the cell size (m).
-    """
-
-    def __init__(self, rasters: list[tuple[tuple[float, float], torch.Tensor]], *, resolution: float) -> None:
-        tables, meta, offset = [], [], 0
-        for origin, values in rasters:
-            meta.append((origin[0], origin[1], values.shape[0], values.shape[1], offset))
-            tables.append(values.reshape(-1).to(torch.float64))
-            offset += values.numel()
-        self.table = torch.cat(tables)
-        m = torch.tensor(meta, dtype=torch.float64)
-        self.origin, self.cells, self.offset = m[:, 0:2], m[:, 2:4].long(), m[:, 4].long()
-        self.resolution = float(resolution)
-
-    def __call__(self, points: torch.Tensor) -> torch.Tensor:
-        """``[N, ..., 2]`` points -> ``[N, ...]`` the value of the cell of each."""
-        lead = (points.shape[0],) + (1,) * (points.dim() - 2)
-        index = ((points - self.origin.view(*lead, 2)) / self.resolution).round().long()
-        cells = self.cells.view(*lead, 2)
-        inside = ((index >= 0) & (index < cells)).all(-1)
-        index = torch.minimum(index.clamp(min=0), cells - 1)
-        flat = self.offset.view(lead) + index[..., 0] * cells[..., 1] + index[..., 1]
-        return torch.where(inside, self.table[flat], torch.inf)
-
-
-def _goal_fields(maps: list, goals: torch.Tensor, *, resolution: float, inflation: float) -> _Fields:
-    """The geodesic distance (m) to each world's goal from every cell of its map."""
+def _goal_fields(maps: list, goals: torch.Tensor, *, resolution: float, inflation: float) -> RasterTable:
+    """The geodesic distance (m) to each world's goal from every cell of its map (``inf`` where
+    blocked, unreachable or beyond the map): one search per map for all its worlds' goals."""
     from tentarl.sim.geodesic import free_space
 
-    rasters = []
-    for spec, goal in zip(maps, goals.tolist()):
+    rasters: list = [None] * len(maps)
+    worlds: dict[Any, list[int]] = {}
+    for i, spec in enumerate(maps):
+        worlds.setdefault(spec, []).append(i)
+    for spec, rows in worlds.items():
         fs = free_space(spec, resolution=resolution, inflation=inflation)
-        rasters.append((fs.origin, torch.from_numpy(fs.distance_fields([goal])[0])))
-    return _Fields(rasters, resolution=resolution)
+        fields_ = torch.from_numpy(fs.distance_fields(goals[rows].tolist()))
+        for i, values in zip(rows, fields_):
+            rasters[i] = (fs.origin, values)
+    return RasterTable(rasters, resolution=resolution)
 
 
-def _clearance_fields(maps: list, *, resolution: float) -> _Fields:
+def _clearance_fields(maps: list, *, resolution: float) -> RasterTable:
     """A lower bound of the distance (m) from any point of each cell of each world's map to the
     nearest wall or ground obstacle: the distance between the cell's centre and the nearest
     blocked cell centre of :func:`tentarl.sim.geodesic.occupancy_raster`, less a cell's diagonal
     (half of it for a point of the cell, half for the obstacle's surface from the nearest centre
-    inside it)."""
+    inside it). Beyond the raster (the map's bounds and a margin, all blocked) it reads its edge."""
     from scipy import ndimage
 
     from tentarl.sim.geodesic import occupancy_raster
@@ -315,7 +285,7 @@ def _clearance_fields(maps: list, *, resolution: float) -> _Fields:
             blocked, origin = occupancy_raster(spec, resolution=resolution, inflation=0.0)
             rounding = resolution * math.sqrt(2.0)
             done[spec] = (origin, torch.from_numpy(ndimage.distance_transform_edt(~blocked) * resolution - rounding))
-    return _Fields([done[spec] for spec in maps], resolution=resolution)
+    return RasterTable([done[spec] for spec in maps], resolution=resolution)
 
 
 class ForesightPlanner(Planner):
@@ -357,8 +327,7 @@ class ForesightPlanner(Planner):
         self.lidar_origin = torch.tensor(base.lidar_origin, dtype=torch.float64)
         drive = base.robot_model.config.drive
         self.accel = torch.tensor([drive.max_linear_acceleration, drive.max_angular_acceleration], dtype=torch.float64)
-        self.table = base.primitives.actions.to(torch.float64)
-        self.v_max = float(self.table[:, 0].abs().max())
+        self.v_max = float(self.action_table[:, 0].abs().max())
         self.clearance = _clearance_fields(self.maps, resolution=self.config.resolution)
         (x0, x1), (y0, y1) = self.footprint = tuple(tuple(map(float, r)) for r in base.robot.footprint[:2])
         discs, self.disc_radius = _cover_discs(x0, x1, y0, y1, count=_FOOTPRINT_DISCS)
@@ -366,7 +335,7 @@ class ForesightPlanner(Planner):
         self.generator = torch.Generator().manual_seed(self.config.seed)
         self.steps = 0
         self.plans: torch.Tensor | None = None
-        self.goals: _Fields | None = None
+        self.goals: RasterTable | None = None
         #: ``[N]`` the steps at which no candidate stayed clear over the whole horizon (a diagnostic)
         self.unsafe_steps = torch.zeros(base.num_envs, dtype=torch.int64)
 
@@ -381,7 +350,7 @@ class ForesightPlanner(Planner):
         self.steps = 0
         goal = tensordict.get("goal").to(torch.float64).cpu()
         self.goals = _goal_fields(self.maps, goal, resolution=self.config.resolution * 2, inflation=self.near)
-        stop = int((self.table[:, 0].abs() + self.table[:, 1].abs()).argmin())
+        stop = int((self.action_table[:, 0].abs() + self.action_table[:, 1].abs()).argmin())
         self.plans = torch.full((goal.shape[0], self.config.horizon), stop, dtype=torch.int64)
         self.unsafe_steps = torch.zeros(goal.shape[0], dtype=torch.int64)
 
@@ -399,7 +368,7 @@ class ForesightPlanner(Planner):
                              "walkers must not react to the robot")
 
     def _candidates(self, n: int) -> torch.Tensor:
-        c, k, g = self.config, self.table.shape[0], self.generator
+        c, k, g = self.config, self.action_table.shape[0], self.generator
         pieces = c.horizon // c.piece
         drawn = torch.randint(k, (n, c.samples, pieces), generator=g).repeat_interleave(c.piece, dim=-1)
         shifted = torch.cat([self.plans[:, 1:], self.plans[:, -1:]], dim=1)
@@ -414,7 +383,7 @@ class ForesightPlanner(Planner):
     def _rollout(self, pose: torch.Tensor, velocity: torch.Tensor, plans: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Poses ``[N, K, H, 3]`` after each action of ``plans`` from ``pose`` ``[N, 3]`` at ``velocity`` ``[N, 2]``."""
         n, k, h = plans.shape
-        command = self.table[plans]  # [N, K, H, 2]
+        command = self.action_table.to(torch.float64)[plans]  # [N, K, H, 2]
         sub = self.dt / self.config.substeps
         bound = self.accel * sub
         x = pose[:, None, 0].expand(n, k).clone()
@@ -441,7 +410,7 @@ class ForesightPlanner(Planner):
         peds, active = _walker_rows(tensordict)
         ahead = torch.arange(1, h + 1, dtype=torch.float64)[None, :, None, None] * self.dt
         pos = peds[:, None, :, :2] + ahead * peds[:, None, :, 2:4]
-        yaw = _heading(peds, torch.zeros(peds.shape[:2], dtype=torch.float64))[:, None].expand(-1, h, -1)
+        yaw = walker_heading(peds[..., 2:4], torch.zeros(peds.shape[:2], dtype=torch.float64))[:, None].expand(-1, h, -1)
         return pos, yaw, active[:, None].expand(-1, h, -1)
 
     def _walker_failures(self, lidar: torch.Tensor, poses: torch.Tensor,
@@ -513,7 +482,7 @@ class ForesightPlanner(Planner):
         self.unsafe_steps += first_bad[rows, best] < h
         self.plans = chosen
         self.steps += 1
-        self.last_commands = self.table[chosen[:, 0]].to(torch.float32)
+        self.last_commands = self.action_table[chosen[:, 0]]
         return chosen[:, 0]
 
 

@@ -34,7 +34,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from tentarl.evaluation.oracle import ORACLES
+from tentarl.evaluation.oracle import FORESIGHT, FORESIGHT_CV, ORACLES
 from tentarl.export import PRETRAINED_PREFIX, resolve_checkpoint
 from tentarl.training.checkpoint import CHECKPOINT_NAME, CheckpointError, load_checkpoint
 from tentarl.training.pretrained import list_pretrained
@@ -88,7 +88,8 @@ class PolicySource:
         kind: ``"planner"``, ``"checkpoint"`` or ``"oracle"`` (the upper bound of
             :mod:`tentarl.evaluation.oracle`, ``policy=oracle``).
         planner: the planner's or the oracle's name (``policy=`` as given; ``name`` may be relabelled).
-        planner_config: the planner's config dataclass (planners only).
+        planner_config: the planner's config dataclass (planners, and the foresight planners'
+            :class:`~tentarl.evaluation.foresight.ForesightConfig`).
         checkpoint: the checkpoint file (learned policies only).
         spec: the checkpoint's :class:`~tentarl.models.PolicySpec` (learned policies only).
         env_config: the test conditions (:class:`tentarl.envs.EnvConfig`; ``None``: the defaults).
@@ -215,7 +216,8 @@ def resolve_policy(spec: str, *, planner_overrides: Any = None, robot: str | Non
     Args:
         spec: the value of ``policy=``.
         planner_overrides: the planner's config dataclass, or a mapping of fields to change
-            (planners only).
+            (planners; for ``foresight`` and ``foresight_cv`` a mapping of
+            :class:`~tentarl.evaluation.foresight.ForesightConfig` fields).
         robot: planners and the oracle: the robot to drive (``None``: ``turtlebot3``). For a
             checkpoint it must be ``None`` or the checkpoint's own robot.
 
@@ -238,7 +240,12 @@ def resolve_policy(spec: str, *, planner_overrides: Any = None, robot: str | Non
     if not isinstance(spec, str) or not spec:
         raise ValueError(f"policy must be a non-empty string, got {spec!r}")
     if spec in ORACLES:
-        return PolicySource(name=spec, kind="oracle", planner=spec, robot_choice=robot)
+        config = None
+        if spec in (FORESIGHT, FORESIGHT_CV):  # a planner of the real robot: its settings
+            from tentarl.evaluation.foresight import ForesightConfig
+
+            config = ForesightConfig.for_policy(spec, dict(planner_overrides or {}))
+        return PolicySource(name=spec, kind="oracle", planner=spec, planner_config=config, robot_choice=robot)
     if spec in PLANNERS:
         cfg = planner_overrides
         if cfg is None or isinstance(cfg, Mapping):

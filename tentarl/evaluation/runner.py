@@ -403,16 +403,6 @@ def run_episodes(
                                  record_pedestrians=record_pedestrians)[0]
 
 
-def _foresight_config(source: PolicySource):
-    """The :class:`~tentarl.evaluation.foresight.ForesightConfig` of a foresight policy: the one it
-    carries (``tentarl-eval foresight.<field>=value``), else the defaults of its name."""
-    from tentarl.evaluation.foresight import ForesightConfig
-
-    if isinstance(source.planner_config, ForesightConfig):
-        return source.planner_config
-    return ForesightConfig.for_policy(source.planner)
-
-
 def evaluate_maps(
     source: PolicySource,
     maps: Sequence[str],
@@ -487,13 +477,13 @@ def evaluate_maps(
                 recorded = list(envs)
                 for k, name in enumerate(chunk):
                     envs.append(source.make_env(name, num_envs=episodes, seed=int(seeds[first + k]), **opts))
-                logs = [foresight_episodes(rec, env, map_name=label, config=_foresight_config(source))
+                logs = [foresight_episodes(rec, env, map_name=label, config=source.planner_config)
                         for rec, env, label in zip(recorded, envs[len(chunk):], labels)]
             elif source.kind == "oracle" and source.planner == FORESIGHT_CV:
                 # the same planner on the walkers' present state, carried on at constant velocity
                 from tentarl.evaluation.foresight import foresight_episodes
 
-                logs = [foresight_episodes(None, env, map_name=label, config=_foresight_config(source))
+                logs = [foresight_episodes(None, env, map_name=label, config=source.planner_config)
                         for env, label in zip(envs, labels)]
             elif source.kind == "oracle":  # the upper bounds: no policy, the walkers' known future
                 from tentarl.evaluation.oracle import ORACLES, oracle_episodes

@@ -36,7 +36,7 @@ import torch
 
 from tentarl.sim.maps import BoxObstacle, CylinderObstacle, MapSpec, Region
 
-__all__ = ["BlockedCells", "FreeSpace", "free_space", "occupancy_raster", "shortest_path_lengths"]
+__all__ = ["BlockedCells", "FreeSpace", "RasterTable", "free_space", "occupancy_raster", "shortest_path_lengths"]
 
 _MOVES = [(1, 0), (0, 1), (-1, 0), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1),
           (2, 1), (1, 2), (-1, 2), (-2, 1), (-2, -1), (-1, -2), (1, -2), (2, -1)]
@@ -123,7 +123,64 @@ def _shared_raster(spec: MapSpec, resolution: float, inflation: float) -> tuple[
     return blocked, origin
 
 
-class BlockedCells:
+class RasterTable:
+    """Rasters of values, one per world, in one flat table looked up for all worlds at once.
+
+    A point reads the cell whose centre is nearest; points beyond a raster read its edge (so a
+    raster that is blocked, or zero, around its map reads so outside it too). Worlds that share a
+    raster (the same tensor) share its entries.
+
+    Args:
+        rasters: per world ``(origin, values)``: the world position of cell ``(0, 0)``'s centre and
+            a ``[nx, ny]`` tensor.
+        resolution: cell edge (m).
+
+    Examples:
+        >>> import torch
+        >>> from tentarl.sim.geodesic import RasterTable
+        >>> values = torch.arange(6.0).reshape(3, 2)          # cells (0..2, 0..1) of 1 m
+        >>> table = RasterTable([((0.0, 0.0), values)], resolution=1.0)
+        >>> table(torch.tensor([[[1.1, 0.9], [9.0, -9.0]]])).tolist()   # cell (1, 1); beyond: the edge (2, 0)
+        [[3.0, 4.0]]
+    """
+
+    def __init__(self, rasters: Sequence[tuple[tuple[float, float], torch.Tensor]], *, resolution: float) -> None:
+        self.resolution = float(resolution)
+        tables, meta, offset, index = [], [], 0, {}
+        for origin, values in rasters:
+            key = id(values)
+            if key not in index:
+                index[key] = (origin[0], origin[1], values.shape[0], values.shape[1], offset)
+                tables.append(values.reshape(-1))
+                offset += values.numel()
+            meta.append(index[key])
+        self.table = torch.cat(tables) if tables else torch.zeros(0)
+        m = torch.tensor(meta, dtype=torch.float64).reshape(-1, 5)
+        self._origin = m[:, 0:2]  # [N, 2]
+        self._cells = m[:, 2:4].long()  # [N, 2] (nx, ny)
+        self._offset = m[:, 4].long()  # [N]
+
+    def __len__(self) -> int:
+        return self._offset.shape[0]
+
+    def __call__(self, points: torch.Tensor) -> torch.Tensor:
+        """``[N, ..., 2]`` world-frame points -> ``[N, ...]`` the value of world ``i``'s raster there."""
+        if points.dim() < 2 or points.shape[0] != len(self) or points.shape[-1] != 2:
+            raise ValueError(f"{type(self).__name__}: points must be [{len(self)}, ..., 2] (one row per world), "
+                             f"got {tuple(points.shape)}")
+        if self.table.device != points.device:  # moved once, kept where the points are
+            self.table, self._origin = self.table.to(points.device), self._origin.to(points.device)
+            self._cells, self._offset = self._cells.to(points.device), self._offset.to(points.device)
+        lead = (len(self),) + (1,) * (points.dim() - 2)
+        origin = self._origin.view(*lead, 2)
+        cells = self._cells.view(*lead, 2)
+        index = ((points.to(torch.float64) - origin) / self.resolution).round().clamp(min=0).long()
+        index = torch.minimum(index, cells - 1)
+        flat = self._offset.view(lead) + index[..., 0] * cells[..., 1] + index[..., 1]
+        return self.table[flat]
+
+
+class BlockedCells(RasterTable):
     """The blocked cells of each world's map in one flat table, looked up for all worlds at once.
 
     World ``i``'s raster is :func:`occupancy_raster` of ``maps[i]`` (built once per distinct map and
@@ -150,39 +207,13 @@ class BlockedCells:
     """
 
     def __init__(self, maps: Sequence[MapSpec], *, resolution: float, inflation: float) -> None:
-        self.resolution, self.inflation = float(resolution), float(inflation)
-        tables, meta, offset, index = [], [], 0, {}
+        self.inflation = float(inflation)
+        rasters = {}
         for spec in maps:
-            if spec not in index:
-                blocked, origin = _shared_raster(spec, self.resolution, self.inflation)
-                index[spec] = (origin[0], origin[1], blocked.shape[0], blocked.shape[1], offset)
-                tables.append(torch.from_numpy(blocked.reshape(-1).copy()))
-                offset += blocked.size
-            meta.append(index[spec])
-        self.table = torch.cat(tables) if tables else torch.zeros(0, dtype=torch.bool)
-        m = torch.tensor(meta, dtype=torch.float64).reshape(-1, 5)
-        self._origin = m[:, 0:2]  # [N, 2]
-        self._cells = m[:, 2:4].long()  # [N, 2] (nx, ny)
-        self._offset = m[:, 4].long()  # [N]
-
-    def __len__(self) -> int:
-        return self._offset.shape[0]
-
-    def __call__(self, points: torch.Tensor) -> torch.Tensor:
-        """``[N, ..., 2]`` world-frame points -> ``[N, ...]`` bool, blocked on world ``i``'s map."""
-        if points.dim() < 2 or points.shape[0] != len(self) or points.shape[-1] != 2:
-            raise ValueError(f"BlockedCells: points must be [{len(self)}, ..., 2] (one row per world), "
-                             f"got {tuple(points.shape)}")
-        if self.table.device != points.device:  # moved once, kept where the points are
-            self.table, self._origin = self.table.to(points.device), self._origin.to(points.device)
-            self._cells, self._offset = self._cells.to(points.device), self._offset.to(points.device)
-        lead = (len(self),) + (1,) * (points.dim() - 2)
-        origin = self._origin.view(*lead, 2)
-        cells = self._cells.view(*lead, 2)
-        index = ((points.to(torch.float64) - origin) / self.resolution).round().clamp(min=0).long()
-        index = torch.minimum(index, cells - 1)
-        flat = self._offset.view(lead) + index[..., 0] * cells[..., 1] + index[..., 1]
-        return self.table[flat]
+            if spec not in rasters:
+                blocked, origin = _shared_raster(spec, float(resolution), self.inflation)
+                rasters[spec] = (origin, torch.from_numpy(blocked.copy()))
+        super().__init__([rasters[spec] for spec in maps], resolution=resolution)
 
 
 def shortest_path_lengths(

@@ -58,7 +58,32 @@ import torch
 
 from tentarl.sim.maps import BoxObstacle, MapSpec, check_map_list
 
-__all__ = ["PedestrianSimulator"]
+__all__ = ["PedestrianSimulator", "STANDING_SPEED", "walker_heading"]
+
+#: a walker slower than this (m/s) keeps the heading it had (:func:`walker_heading`)
+STANDING_SPEED = 1e-3
+
+
+def walker_heading(velocity, previous):
+    """The heading of each walker's box (rad): along its velocity, kept while it stands.
+
+    Args:
+        velocity: ``[..., 2]`` velocities, a torch tensor or a NumPy array.
+        previous: ``[...]`` the headings before, of the same kind.
+
+    Examples:
+        >>> import torch
+        >>> from tentarl.sim.pedestrians import walker_heading
+        >>> walker_heading(torch.tensor([[0.0, 1.0], [0.0, 0.0]]), torch.tensor([0.5, 0.5])).tolist()
+        [1.5707963705062866, 0.5]
+    """
+    if isinstance(velocity, torch.Tensor):
+        moving = velocity.norm(dim=-1) > STANDING_SPEED
+        return torch.where(moving, torch.atan2(velocity[..., 1], velocity[..., 0]), previous)
+    import numpy as np
+
+    moving = np.linalg.norm(velocity, axis=-1) > STANDING_SPEED
+    return np.where(moving, np.arctan2(velocity[..., 1], velocity[..., 0]), previous)
 
 _FAR = 1.0e6
 
