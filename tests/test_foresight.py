@@ -32,7 +32,7 @@ from test_oracle import _room
     ("margin", -0.1, "margin must be a finite number >= 0"),
     ("resolution", float("nan"), "resolution must be a finite number > 0"),
     ("piece", 3, r"piece \(3\) must divide horizon \(20\)"),
-    ("prediction", "kalman", r"prediction: unknown 'kalman'; known: \['recorded', 'constant_velocity'\]"),
+    ("prediction", "kalman", r"prediction: unknown 'kalman'; known: \['recorded', 'constant_velocity', 'social_force'\]"),
 ])
 def test_bad_settings_are_refused_by_name(field, value, message):
     with pytest.raises(ValueError, match=message):
@@ -187,13 +187,16 @@ def test_constant_velocity_carries_each_walker_on_and_needs_no_future():
     assert active[0, :, 0].all() and not active[0, :, 1].any()
 
 
-def test_tentarl_eval_runs_foresight_cv_on_walkers_that_react(tmp_path):
+@pytest.mark.parametrize("policy, prediction", [("foresight_cv", "constant_velocity"),
+                                                ("foresight_social", "social_force")])
+def test_tentarl_eval_runs_the_present_state_planners_on_walkers_that_react(tmp_path, policy, prediction):
     """Without foresight, walkers that react are fine: the planner reads their present state
     (``policy=foresight`` refuses them: tests/test_oracle.py)."""
-    evaluate(["policy=foresight_cv", "maps=[t0d]", "episodes=2", "max_steps=150", "plots=false",
-              "env.pedestrians_react_to_robot=true", f"output_dir={tmp_path / 'cv'}"])
-    rows = json.loads((tmp_path / "cv" / "results.json").read_text())["rows"]
-    assert rows[0]["policy"] == "foresight_cv"
+    evaluate([f"policy={policy}", "maps=[t0d]", "episodes=2", "max_steps=150", "plots=false",
+              "env.pedestrians_react_to_robot=true", f"output_dir={tmp_path / 'run'}"])
+    rows = json.loads((tmp_path / "run" / "results.json").read_text())["rows"]
+    assert rows[0]["policy"] == policy
+    assert json.loads((tmp_path / "run" / "config.json").read_text())["planner_config"]["prediction"] == prediction
 
 
 def test_tentarl_eval_takes_foresight_settings_a_label_and_refuses_unknown_ones(tmp_path, capsys):

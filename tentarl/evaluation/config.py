@@ -34,7 +34,8 @@ class EvalConfig:
             (a tighter one that keeps the robot's heading: forward only, at its top turn rate), or
             ``foresight`` (a lower bound: the real robot driven by a planner that knows the
             walkers' future, :mod:`tentarl.evaluation.foresight`), or ``foresight_cv`` (the same
-            planner on the walkers' exact present state, carried on at constant velocity).
+            planner on the walkers' exact present state, carried on at constant velocity), or
+            ``foresight_social`` (that state run on by the walkers' social force model).
         maps: map names, YAML paths or generated world names (``corridor/17@0.8``).
         suite: a test suite that replaces ``maps`` (:mod:`tentarl.evaluation.suites`): on the
             command line the config group ``suite=paper|paper_random|procedural|testing``
@@ -76,7 +77,7 @@ class EvalConfig:
             people tracker's settings to change in this evaluation
             (:class:`~tentarl.transforms.tracking.TrackerConfig` fields, ``tracker.splits=1`` on the
             command line); the others stay as the checkpoint trained with. Empty: as trained.
-        foresight: ``policy=foresight`` or ``foresight_cv``: the planner's settings to change
+        foresight: ``policy=foresight``, ``foresight_cv`` or ``foresight_social``: the planner's settings to change
             (:class:`~tentarl.evaluation.foresight.ForesightConfig` fields but ``prediction``,
             ``foresight.horizon=30`` on the command line). Empty: its defaults.
 

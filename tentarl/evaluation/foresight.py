@@ -44,6 +44,13 @@ position and velocity from the env (ground truth, not a sensor) and expects it t
 that velocity over the horizon. It records nothing, so it also runs on reacting walkers. Between
 the two lies what knowing the walkers' future is worth to this planner.
 
+``policy=foresight_social`` starts from the same exact present state and runs it on with the
+walkers' own social force model (:meth:`tentarl.sim.pedestrians.PedestrianSimulator.forecast`):
+every force between walkers and from walls and obstacles, each walker keeping its present
+direction and speed as its intention (not its waypoints or goals, which no robot could know). It
+asks how much of the gap a model of how walkers avoid each other and the walls closes; it too
+runs on reacting walkers (predicted as if they did not react).
+
 Examples:
     >>> from tentarl.envs import make_env
     >>> from tentarl.evaluation.foresight import ForesightConfig, foresight_episodes
@@ -62,12 +69,13 @@ import torch
 from torchrl.envs.utils import step_mdp
 
 from tentarl.evaluation.metrics import EpisodeLog
-from tentarl.evaluation.oracle import FORESIGHT, FORESIGHT_CV, check_oracle_env_config
+from tentarl.evaluation.oracle import (FORESIGHT, FORESIGHT_CV, FORESIGHT_PREDICTIONS, FORESIGHT_SOCIAL,
+                                         check_oracle_env_config)
 from tentarl.planners.base import Planner
 from tentarl.sim.geodesic import RasterTable
 from tentarl.sim.pedestrians import walker_heading
 
-__all__ = ["FORESIGHT", "FORESIGHT_CV", "PREDICTIONS", "ForesightConfig", "ForesightPlanner", "WalkerFuture",
+__all__ = ["FORESIGHT", "FORESIGHT_CV", "FORESIGHT_SOCIAL", "PREDICTIONS", "ForesightConfig", "ForesightPlanner", "WalkerFuture",
            "foresight_episodes", "record_walker_future"]
 
 # the footprint is checked against walls and obstacles as this many discs that cover it (the
@@ -75,7 +83,7 @@ __all__ = ["FORESIGHT", "FORESIGHT_CV", "PREDICTIONS", "ForesightConfig", "Fores
 _FOOTPRINT_DISCS = 3
 
 #: what :attr:`ForesightConfig.prediction` may name
-PREDICTIONS = ("recorded", "constant_velocity")
+PREDICTIONS = tuple(FORESIGHT_PREDICTIONS.values())
 
 
 
@@ -95,9 +103,13 @@ class ForesightConfig:
         substeps: integration steps of the drive model per action.
         walkers: the walkers checked per world and step: those nearest the robot over the horizon.
         prediction: where the planner expects the walkers: ``"recorded"`` (their recorded
-            future, :func:`record_walker_future`: the lower bound) or ``"constant_velocity"``
+            future, :func:`record_walker_future`: the lower bound), ``"constant_velocity"``
             (each walker's present position and velocity, from the env's ground truth, carried
-            on unchanged over the horizon: what perfect sensing without foresight gives).
+            on unchanged over the horizon: what perfect sensing without foresight gives) or
+            ``"social_force"`` (the same present state run on by the walkers' own social force
+            model, each walker keeping its present direction and speed as its intention:
+            :meth:`tentarl.sim.pedestrians.PedestrianSimulator.forecast`; what perfect sensing and
+            a perfect model of how walkers avoid each other and the walls give, without their goals).
         seed: seed of the candidates' draws.
 
     Examples:
@@ -157,15 +169,15 @@ class ForesightConfig:
             ...
             ValueError: foresight: unknown setting 'horizn'; known: ['horizon', 'piece', ...]
         """
-        names = {FORESIGHT: "recorded", FORESIGHT_CV: "constant_velocity"}
+        names = FORESIGHT_PREDICTIONS
         if policy not in names:
-            raise ValueError(f"foresight: {dict(changes or {})!r} is for policy={FORESIGHT} or {FORESIGHT_CV}, "
-                             f"not policy={policy!r}")
+            raise ValueError(f"foresight: {dict(changes or {})!r} is for policy=" + " or ".join(names)
+                             + f", not policy={policy!r}")
         known = [f.name for f in fields(cls) if f.name != "prediction"]
         for key in changes or {}:
             if key == "prediction":
-                raise ValueError(f"foresight.prediction is set by the policy: policy={FORESIGHT} (recorded) or "
-                                 f"policy={FORESIGHT_CV} (constant_velocity)")
+                raise ValueError("foresight.prediction is set by the policy: "
+                                 + ", ".join(f"policy={name} ({how})" for name, how in names.items()))
             if key not in known:
                 raise ValueError(f"foresight: unknown setting {key!r}; known: {known}")
         return cls(prediction=names[policy], **dict(changes or {}))
@@ -318,6 +330,7 @@ class ForesightPlanner(Planner):
             raise ValueError(f"future: {future.positions.shape[1]} worlds recorded for an env of {base.num_envs}")
         cfg = base.config
         self.future = future
+        self.pedestrian_sim = base.pedestrian_sim if self.config.prediction == "social_force" else None
         self.maps = list(base.maps)
         self.half_size = torch.tensor([[m.pedestrian_size[0] / 2, m.pedestrian_size[1] / 2] for m in self.maps],
                                       dtype=torch.float64)
@@ -336,18 +349,20 @@ class ForesightPlanner(Planner):
         self.steps = 0
         self.plans: torch.Tensor | None = None
         self.goals: RasterTable | None = None
+        self._last_walker_velocity: torch.Tensor | None = None
         #: ``[N]`` the steps at which no candidate stayed clear over the whole horizon (a diagnostic)
         self.unsafe_steps = torch.zeros(base.num_envs, dtype=torch.int64)
 
     def reset(self) -> None:
         super().reset()
         self.steps, self.plans, self.goals = 0, None, None
+        self._last_walker_velocity = None
 
     def reset_state(self, mask: torch.Tensor, tensordict: Any) -> None:
         if not bool(mask.all()):
             raise ValueError("ForesightPlanner plans one episode per world from its start: every world must "
                              "start together (one reset of the env)")
-        self.steps = 0
+        self.steps, self._last_walker_velocity = 0, None
         goal = tensordict.get("goal").to(torch.float64).cpu()
         self.goals = _goal_fields(self.maps, goal, resolution=self.config.resolution * 2, inflation=self.near)
         stop = int((self.action_table[:, 0].abs() + self.action_table[:, 1].abs()).argmin())
@@ -403,11 +418,25 @@ class ForesightPlanner(Planner):
 
     def _expected_walkers(self, tensordict: Any) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """Where the walkers will be after each action of the horizon: ``[N, H, P, 2]`` positions,
-        ``[N, H, P]`` headings and active flags (recorded, or carried on at constant velocity)."""
+        ``[N, H, P]`` headings and active flags (recorded, carried on at constant velocity, or run
+        on by the social force model)."""
         h = self.config.horizon
         if self.future is not None:
             return self.future.window(self.steps + 1, h)
         peds, active = _walker_rows(tensordict)
+        if self.pedestrian_sim is not None:
+            # their accelerations over the last step (none yet at the first: steady motion)
+            velocity, last = peds[..., 2:4], self._last_walker_velocity
+            acceleration = None if last is None else (velocity - last) / self.dt
+            self._last_walker_velocity = velocity
+            sim = self.pedestrian_sim
+            ahead = sim.forecast(h, self.dt, acceleration=None if acceleration is None
+                                 else acceleration.to(device=sim.device, dtype=sim.dtype))
+            pos, vel = (t.to(torch.float64).cpu() for t in ahead)
+            yaw = [walker_heading(peds[..., 2:4], torch.zeros(peds.shape[:2], dtype=torch.float64))]
+            for step in range(h):
+                yaw.append(walker_heading(vel[:, step], yaw[-1]))
+            return pos, torch.stack(yaw[1:], dim=1), active[:, None].expand(-1, h, -1)
         ahead = torch.arange(1, h + 1, dtype=torch.float64)[None, :, None, None] * self.dt
         pos = peds[:, None, :, :2] + ahead * peds[:, None, :, 2:4]
         yaw = walker_heading(peds[..., 2:4], torch.zeros(peds.shape[:2], dtype=torch.float64))[:, None].expand(-1, h, -1)
@@ -494,7 +523,7 @@ def foresight_episodes(record_env: Any | None, env: Any, *, map_name: str = "", 
     Args:
         record_env: an env of the same maps, seed and conditions as ``env``, stepped first to
             record the walkers' future (:func:`record_walker_future`); left reset and stepped.
-            ``None`` with ``config.prediction="constant_velocity"`` (nothing is recorded).
+            ``None`` with another ``config.prediction`` (nothing is recorded).
         env: the env the planner drives (its episodes are the evaluation's).
         map_name, max_steps, spl_reference, spl_inflation: as in :func:`tentarl.evaluation.run_episodes`.
         config: the planner's settings.

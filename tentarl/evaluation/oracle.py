@@ -68,7 +68,7 @@ from torchrl.envs.utils import step_mdp
 
 from tentarl.evaluation.metrics import EpisodeLog
 
-__all__ = ["FORESIGHT", "FORESIGHT_CV", "NEED_FIXED_FUTURE", "ORACLE", "ORACLES", "ORACLE_UNICYCLE", "OracleRobot", "SpaceTimeReach", "UnicycleReach",
+__all__ = ["FORESIGHT", "FORESIGHT_CV", "FORESIGHT_PREDICTIONS", "FORESIGHT_SOCIAL", "NEED_FIXED_FUTURE", "ORACLE", "ORACLES", "ORACLE_UNICYCLE", "OracleRobot", "SpaceTimeReach", "UnicycleReach",
            "check_forward_only", "check_oracle_env_config", "grow", "heading_kernels", "oracle_episodes", "step_half_widths"]
 
 #: the ``policy=`` name of the oracle (the relaxed robot moves in any direction)
@@ -81,10 +81,18 @@ FORESIGHT = "foresight"
 #: the ``policy=`` name of the same planner on the walkers' present state, carried on at constant
 #: velocity (the env's ground truth, no foresight: what perfect sensing without prediction gives)
 FORESIGHT_CV = "foresight_cv"
+#: the ``policy=`` name of the same planner on the walkers' present state run on by their social
+#: force model with intentions read from their velocities
+#: (:meth:`tentarl.sim.pedestrians.PedestrianSimulator.forecast`: the env's ground truth and its
+#: pedestrian model, not their waypoints or goals)
+FORESIGHT_SOCIAL = "foresight_social"
+#: how each planner of :mod:`tentarl.evaluation.foresight` expects the walkers
+#: (:attr:`tentarl.evaluation.foresight.ForesightConfig.prediction`), by ``policy=`` name
+FORESIGHT_PREDICTIONS = {FORESIGHT: "recorded", FORESIGHT_CV: "constant_velocity", FORESIGHT_SOCIAL: "social_force"}
 #: every ``policy=`` name that reads what no sensor gives (the walkers' future, or their exact
 #: state), with the kinematics of the robot it moves: :meth:`OracleRobot.of_env`'s for the two
 #: upper bounds, ``"real"`` for the planners of :mod:`tentarl.evaluation.foresight`
-ORACLES = {ORACLE: "any", ORACLE_UNICYCLE: "unicycle", FORESIGHT: "real", FORESIGHT_CV: "real"}
+ORACLES = {ORACLE: "any", ORACLE_UNICYCLE: "unicycle", **{name: "real" for name in FORESIGHT_PREDICTIONS}}
 #: the names of :data:`ORACLES` that read the walkers' future, fixed by the seed only when the
 #: walkers do not react to the robot
 NEED_FIXED_FUTURE = (ORACLE, ORACLE_UNICYCLE, FORESIGHT)

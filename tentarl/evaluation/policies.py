@@ -12,7 +12,8 @@ raw :class:`tentarl.envs.NavigationEnv` for a planner; ``recipe=`` the checkpoin
   the robot's heading: forward only, at its top turn rate);
 * ``foresight``: the lower bound of :mod:`tentarl.evaluation.foresight` (the real robot, driven by
   a planner that knows the walkers' future); ``foresight_cv``: the same planner on the walkers'
-  exact present state, carried on at constant velocity;
+  exact present state, carried on at constant velocity; ``foresight_social``: that state run on by
+  the walkers' social force model;
 * anything else: a run folder of ``tentarl-train`` (holding ``checkpoint.pt``) or a checkpoint
   file, loaded with ``weights_only=True``: its ``"policy"`` weights and ``"policy_spec"`` are
   needed. The learned policy acts greedily (the most likely action).
@@ -24,7 +25,7 @@ Examples:
     >>> resolve_policy("/no/such/run")
     Traceback (most recent call last):
     ...
-    tentarl.training.checkpoint.CheckpointError: checkpoint '/no/such/run' does not exist (give a tentarl-train run folder, a checkpoint file, pretrained:NAME, one of ['foresight', 'foresight_cv', 'oracle', 'oracle_unicycle'] (the oracles) or one of ['dwa', 'teb', 'tentabot_heuristic'] (the planners))
+    tentarl.training.checkpoint.CheckpointError: checkpoint '/no/such/run' does not exist (give a tentarl-train run folder, a checkpoint file, pretrained:NAME, one of ['foresight', 'foresight_cv', 'foresight_social', 'oracle', 'oracle_unicycle'] (the oracles) or one of ['dwa', 'teb', 'tentabot_heuristic'] (the planners))
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from tentarl.evaluation.oracle import FORESIGHT, FORESIGHT_CV, ORACLES
+from tentarl.evaluation.oracle import FORESIGHT_PREDICTIONS, ORACLES
 from tentarl.export import PRETRAINED_PREFIX, resolve_checkpoint
 from tentarl.training.checkpoint import CHECKPOINT_NAME, CheckpointError, load_checkpoint
 from tentarl.training.pretrained import list_pretrained
@@ -216,7 +217,7 @@ def resolve_policy(spec: str, *, planner_overrides: Any = None, robot: str | Non
     Args:
         spec: the value of ``policy=``.
         planner_overrides: the planner's config dataclass, or a mapping of fields to change
-            (planners; for ``foresight`` and ``foresight_cv`` a mapping of
+            (planners; for ``foresight``, ``foresight_cv`` and ``foresight_social`` a mapping of
             :class:`~tentarl.evaluation.foresight.ForesightConfig` fields).
         robot: planners and the oracle: the robot to drive (``None``: ``turtlebot3``). For a
             checkpoint it must be ``None`` or the checkpoint's own robot.
@@ -241,7 +242,7 @@ def resolve_policy(spec: str, *, planner_overrides: Any = None, robot: str | Non
         raise ValueError(f"policy must be a non-empty string, got {spec!r}")
     if spec in ORACLES:
         config = None
-        if spec in (FORESIGHT, FORESIGHT_CV):  # a planner of the real robot: its settings
+        if spec in FORESIGHT_PREDICTIONS:  # a planner of the real robot: its settings
             from tentarl.evaluation.foresight import ForesightConfig
 
             config = ForesightConfig.for_policy(spec, dict(planner_overrides or {}))

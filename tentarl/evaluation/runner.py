@@ -25,7 +25,7 @@ import torch
 from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 
 from tentarl.evaluation.metrics import FAILURE_CAUSES, OUTCOMES, EpisodeLog
-from tentarl.evaluation.oracle import FORESIGHT, FORESIGHT_CV
+from tentarl.evaluation.oracle import FORESIGHT, FORESIGHT_PREDICTIONS
 from tentarl.evaluation.policies import PolicySource
 
 __all__ = [
@@ -479,8 +479,8 @@ def evaluate_maps(
                     envs.append(source.make_env(name, num_envs=episodes, seed=int(seeds[first + k]), **opts))
                 logs = [foresight_episodes(rec, env, map_name=label, config=source.planner_config)
                         for rec, env, label in zip(recorded, envs[len(chunk):], labels)]
-            elif source.kind == "oracle" and source.planner == FORESIGHT_CV:
-                # the same planner on the walkers' present state, carried on at constant velocity
+            elif source.kind == "oracle" and source.planner in FORESIGHT_PREDICTIONS:
+                # the same planner on the walkers' present state (constant velocity, social force)
                 from tentarl.evaluation.foresight import foresight_episodes
 
                 logs = [foresight_episodes(None, env, map_name=label, config=source.planner_config)

@@ -496,6 +496,39 @@ class PedestrianSimulator:
         ny = s * nlx + c * nly
         return sd_min.squeeze(-1), nx.squeeze(-1), ny.squeeze(-1)
 
+    def _pushes(self, px, py, vx, vy, ex, ey, robot):
+        """The accelerations ``[N, P]`` (x, y pairs, pedsim clock) on each agent besides its goal's
+        pull, in the order :meth:`step` adds them: walkers (social force and body contact), its
+        group (walking direction ``e``), walls and obstacles, and the robot (``robot``: its
+        position and velocity ``(rx, ry, rvx, rvy)`` on the pedsim clock, or ``None``)."""
+        sx, sy = px + self._off_x, py  # inactive agents moved far away
+        zx = sx[:, None, :] - sx[:, :, None] + self._self_off  # [N, i, j] p_j - p_i
+        zy = sy[:, None, :] - sy[:, :, None]
+        wx = vx[:, :, None] - vx[:, None, :]
+        wy = vy[:, :, None] - vy[:, None, :]
+        dist, ux, uy, fx, fy = self._social(zx, zy, wx, wy, self.social_factor)
+        if self.contact_stiffness > 0:
+            push = (self.contact_distance - dist).clamp_(min=0.0)
+            fx = torch.addcmul(fx, push, ux, value=-self.contact_stiffness)
+            fy = torch.addcmul(fy, push, uy, value=-self.contact_stiffness)
+        yield fx.sum(dim=2), fy.sum(dim=2)
+        if self._has_groups:
+            gax, gay = self._group_force(px, py, ex, ey, zx, zy, dist)
+            yield gax, gay
+        if self._has_obstacles:
+            if self._grid is not None:
+                sd, nx, ny = self._grid_field(px, py)
+            else:
+                sd, nx, ny = self._obstacle_field(px, py)
+            mag = torch.exp((self.agent_radius - sd) / self.obstacle_sigma).clamp(max=1e3) * self._obs_gain
+            yield mag * nx, mag * ny
+        if robot is not None:
+            rx, ry, rvx, rvy = robot
+            _, _, _, rfx, rfy = self._social(rx - px, ry - py, vx - rvx, vy - rvy, self.robot_factor)
+            if self.react_probability < 1.0:  # the worlds whose walkers do not react this episode
+                rfx, rfy = rfx * self.reacting, rfy * self.reacting
+            yield rfx, rfy
+
     def _group_force(self, px, py, ex, ey, zx, zy, dist) -> tuple[torch.Tensor, torch.Tensor]:
         """pedsim's group forces ``[N, P]`` (gaze + coherence + repulsion) on the pedsim clock;
         ``z = p_j - p_i`` and ``dist`` are the ``[N, P, P]`` pair offsets of the social force."""
@@ -648,14 +681,14 @@ class PedestrianSimulator:
         inv_f = 1.0 / f
         v0p = self._vmax * inv_f
         inv_tau = self.desired_factor / self._tau_p
-        rx = ry = rvx = rvy = None
+        robot = None
         if self.react_to_robot and robot_xy is not None:
-            robot = robot_xy.to(dtype=self.dtype, device=self.device)
-            prev = self._robot_prev if self._robot_prev is not None else robot
-            rx, ry = robot[:, 0:1], robot[:, 1:2]
-            rvx = (robot[:, 0:1] - prev[:, 0:1]) / dt * inv_f
-            rvy = (robot[:, 1:2] - prev[:, 1:2]) / dt * inv_f
-            self._robot_prev = robot
+            here = robot_xy.to(dtype=self.dtype, device=self.device)
+            prev = self._robot_prev if self._robot_prev is not None else here
+            rvx = (here[:, 0:1] - prev[:, 0:1]) / dt * inv_f
+            rvy = (here[:, 1:2] - prev[:, 1:2]) / dt * inv_f
+            self._robot_prev = here
+            robot = (here[:, 0:1], here[:, 1:2], rvx, rvy)
         am = self._amask
         for _ in range(n_sub):
             px, py = self._px, self._py
@@ -669,35 +702,9 @@ class PedestrianSimulator:
                 ex, ey = torch.where(use, rdx, ex), torch.where(use, rdy, ey)
             ax = (v0p * ex - vx) * inv_tau
             ay = (v0p * ey - vy) * inv_tau
-            sx, sy = px + self._off_x, py  # inactive agents moved far away
-            zx = sx[:, None, :] - sx[:, :, None] + self._self_off  # [N, i, j] p_j - p_i
-            zy = sy[:, None, :] - sy[:, :, None]
-            wx = vx[:, :, None] - vx[:, None, :]
-            wy = vy[:, :, None] - vy[:, None, :]
-            dist, ux, uy, fx, fy = self._social(zx, zy, wx, wy, self.social_factor)
-            if self.contact_stiffness > 0:
-                push = (self.contact_distance - dist).clamp_(min=0.0)
-                fx = torch.addcmul(fx, push, ux, value=-self.contact_stiffness)
-                fy = torch.addcmul(fy, push, uy, value=-self.contact_stiffness)
-            ax = ax + fx.sum(dim=2)
-            ay = ay + fy.sum(dim=2)
-            if self._has_groups:
-                gax, gay = self._group_force(px, py, ex, ey, zx, zy, dist)
-                ax, ay = ax + gax, ay + gay
-            if self._has_obstacles:
-                if self._grid is not None:
-                    sd, nx, ny = self._grid_field(px, py)
-                else:
-                    sd, nx, ny = self._obstacle_field(px, py)
-                mag = torch.exp((self.agent_radius - sd) / self.obstacle_sigma).clamp(max=1e3) * self._obs_gain
-                ax = ax + mag * nx
-                ay = ay + mag * ny
-            if rx is not None:
-                _, _, _, rfx, rfy = self._social(rx - px, ry - py, vx - rvx, vy - rvy, self.robot_factor)
-                if self.react_probability < 1.0:  # the worlds whose walkers do not react this episode
-                    rfx, rfy = rfx * self.reacting, rfy * self.reacting
-                ax = ax + rfx
-                ay = ay + rfy
+            for push_x, push_y in self._pushes(px, py, vx, vy, ex, ey, robot):
+                ax = ax + push_x
+                ay = ay + push_y
             vx = vx + ax * hp
             vy = vy + ay * hp
             scale = (v0p / torch.sqrt(vx * vx + vy * vy).clamp(min=1e-12)).clamp(max=1.0) * am
@@ -706,6 +713,86 @@ class PedestrianSimulator:
             self._py = py + vy * hp
             self._vx, self._vy = vx * f, vy * f
             self._advance_waypoints()
+
+    # what :meth:`forecast` changes and puts back
+    _FORECAST_STATE = ("_px", "_py", "_vx", "_vy", "_tx", "_ty", "_vmax", "_wp_idx", "_wp_r2", "_random_goal",
+                       "_any_random", "_routed", "_robot_prev", "react_to_robot")
+
+    def forecast(self, steps: int, dt: float, *,
+                 acceleration: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """Where the model expects the walkers over the next ``steps`` steps of ``dt``, from their
+        present state alone: not knowing where they are going.
+
+        Each walker's intention (the velocity its goal pulls it to, ``v0 e``) is read back from its
+        present motion by inverting the model: ``v0 e = v + tau (a - F)``, with ``F`` every push but
+        the goal's (walkers, group, walls and obstacles) at the present state and ``a`` its
+        measured ``acceleration`` (``None``: zero, a walker in steady motion). It is then held
+        over the horizon while the model runs on with every force, so walkers are predicted to
+        swerve around each other and the walls; their waypoints and goals are not used, nor the
+        robot's force (its future is what a planner chooses). The simulator's state is put back
+        afterwards: stepping on is unchanged.
+
+        Args:
+            steps: Steps ahead (>= 1).
+            dt: Duration of each (s of simulation time).
+            acceleration: ``[N, P, 2]`` the walkers' present accelerations (m/s^2 of simulation
+                time), e.g. the change of their velocities over the last step.
+
+        Returns:
+            ``[N, steps, P, 2]`` positions and velocities after each step (inactive rows zero).
+
+        Examples:
+            >>> import torch
+            >>> from tentarl.sim.maps import load_map
+            >>> from tentarl.sim.pedestrians import PedestrianSimulator
+            >>> sim = PedestrianSimulator([load_map("m2")], avoid_walls=True)
+            >>> sim.reset(torch.tensor([True]), generator=torch.Generator().manual_seed(0))
+            >>> for _ in range(10):
+            ...     sim.step(0.15)
+            >>> before = sim.positions.clone()
+            >>> positions, velocities = sim.forecast(5, 0.15)
+            >>> tuple(positions.shape), bool(torch.equal(sim.positions, before))
+            ((1, 5, 1, 2), True)
+        """
+        if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
+            raise ValueError(f"steps: expected an int >= 1, got {steps!r}")
+        shape = (self.num_worlds, self.num_pedestrians, 2)
+        if acceleration is not None and tuple(acceleration.shape) != shape:
+            raise ValueError(f"acceleration: expected shape {list(shape)}, got {list(acceleration.shape)}")
+        saved = {name: getattr(self, name) for name in self._FORECAST_STATE}
+        try:
+            f = self._factor
+            vx, vy = self._vx / f, self._vy / f  # pedsim clock
+            speed = torch.sqrt(vx * vx + vy * vy)
+            moving = speed > STANDING_SPEED / f
+            ex = torch.where(moving, vx / speed.clamp(min=1e-12), torch.zeros_like(vx))
+            ey = torch.where(moving, vy / speed.clamp(min=1e-12), torch.zeros_like(vy))
+            push_x, push_y = torch.zeros_like(vx), torch.zeros_like(vy)
+            for px, py in self._pushes(self._px, self._py, vx, vy, ex, ey, None):
+                push_x, push_y = push_x + px, push_y + py
+            if acceleration is not None:
+                a = acceleration.to(dtype=self.dtype, device=self.device)
+                push_x, push_y = push_x - a[..., 0] / (f * f), push_y - a[..., 1] / (f * f)
+            tau = self._tau_p / self.desired_factor
+            wx, wy = (vx - tau * push_x) * self._amask, (vy - tau * push_y) * self._amask
+            want = torch.sqrt(wx * wx + wy * wy)
+            walks = want > STANDING_SPEED / f
+            reach = torch.where(walks, _FAR / want.clamp(min=1e-12), torch.zeros_like(want))
+            self._tx, self._ty = self._px + wx * reach, self._py + wy * reach
+            # a walker is never faster than its cruise speed: at least as fast as it walks now
+            self._vmax = torch.where(walks, torch.maximum(want, speed) * f, torch.full_like(want, STANDING_SPEED))
+            self._wp_r2 = -1.0  # no waypoint is ever reached
+            self._random_goal = torch.zeros_like(self._random_goal)
+            self._any_random = self._routed = self.react_to_robot = False
+            positions, velocities = [], []
+            for _ in range(steps):
+                self.step(dt)
+                positions.append(self.positions)
+                velocities.append(self.velocities)
+        finally:
+            for name, value in saved.items():
+                setattr(self, name, value)
+        return torch.stack(positions, dim=1), torch.stack(velocities, dim=1)
 
     @property
     def state(self) -> torch.Tensor:
