@@ -147,3 +147,42 @@ def test_protocol_worlds_patrol_surround_caution_walkers_adds_the_policy_input()
     assert walkers == dataclasses.replace(caution, protocol_name="worlds_patrol_surround_caution_walkers",
                                           observation=dataclasses.replace(caution.observation, walkers=6))
     assert walkers.observation.vector_keys[-1] == "walkers"
+
+
+def test_the_policy_reads_the_walkers_of_several_steps_present_last():
+    from tentarl.envs import make_env
+    from tentarl.training.config import recipe_config
+
+    stacked = recipe_config("tentabot_fc", overrides=["observation.walkers=2", "observation.walkers_stack=3",
+                                                      "observation.walkers_skip=2"])
+    env = make_env(map="t0d", num_envs=2, seed=1, recipe=stacked)
+    td = env.reset()
+    assert td["walkers"].shape == (2, 30)
+    history = [td["walkers"][:, 20:].clone()]  # after a reset every frame is the first
+    torch.testing.assert_close(td["walkers"], history[0].repeat(1, 3))
+    for _ in range(4):
+        td.set("action", torch.ones(2, dtype=torch.int64))
+        td = env.step(td)["next"]
+        history.append(td["walkers"][:, 20:].clone())
+        expected = walkers_in_robot_frame(td["robot_pose"], td["robot_velocity"], td["pedestrians"],
+                                          td["pedestrians_active"], slots=2, max_distance=6.0).flatten(-2)
+        torch.testing.assert_close(history[-1], expected)
+    torch.testing.assert_close(td["walkers"], torch.cat([history[0], history[2], history[4]], dim=-1))
+    assert "walkers_now" not in td.keys()
+    env.close()
+    with pytest.raises(ValueError, match="observation.walkers_stack=3 with observation.walkers=0"):
+        ObservationConfig(walkers_stack=3)
+    with pytest.raises(ValueError, match="observation.walkers_skip: must be an int >= 1, got 0"):
+        ObservationConfig(walkers=2, walkers_skip=0)
+
+
+def test_protocol_worlds_patrol_surround_caution_detected_history_stacks_the_detected_walkers():
+    import dataclasses
+
+    from tentarl.training import load_config
+
+    history = load_config(["recipe=tentabot_1dcnn_fc", "protocol=worlds_patrol_surround_caution_detected_history"])
+    detected = load_config(["recipe=tentabot_1dcnn_fc", "protocol=worlds_patrol_surround_caution_detected"])
+    assert history == dataclasses.replace(
+        detected, protocol_name="worlds_patrol_surround_caution_detected_history",
+        observation=dataclasses.replace(detected.observation, walkers_stack=3, walkers_skip=2))

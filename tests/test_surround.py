@@ -83,11 +83,13 @@ def test_the_policy_env_stacks_the_sectors_of_its_own_lidar():
 EXTRA_INPUTS = [("observation.surround_sectors=8", "surround", 5 * 8, "t0s"), ("observation.walkers=3", "walkers", 15, "t0d"),
                 ("observation.walkers=3 observation.walkers_source=lidar", "walkers", 15, "t0d"),
                 ("observation.walkers=3 observation.walkers_source=lidar_map observation.tracker.gate=0.5", "walkers", 15,
-                 "t0d")]
+                 "t0d"),
+                ("observation.walkers=3 observation.walkers_source=lidar_map observation.walkers_stack=3 "
+                 "observation.walkers_skip=2", "walkers", 45, "t0d")]
 
 
 @pytest.mark.parametrize(("override", "key", "size", "map_name"), EXTRA_INPUTS,
-                         ids=["surround", "walkers", "tracked_walkers", "detected_walkers"])
+                         ids=["surround", "walkers", "tracked_walkers", "detected_walkers", "detected_walkers_stacked"])
 def test_a_policy_with_an_extra_input_trains_evaluates_and_exports(tmp_path, override, key, size, map_name):
     from tentarl.evaluation.cli import evaluate
     from tentarl.export import export_policy

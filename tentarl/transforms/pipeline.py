@@ -73,6 +73,10 @@ class ObservationConfig:
             (:class:`~tentarl.transforms.people_detector.DetectedWalkers`: the same tracking on
             walkers it finds itself, as clusters of returns off the static map, associated by
             nearest neighbour; given nothing about the walkers).
+        walkers_stack, walkers_skip: with ``walkers``: the policy reads the walkers of this many
+            steps ``walkers_skip`` apart (:class:`~tentarl.transforms.frame_stack.SkipFrameStack`,
+            present last), so it sees how they move, not only their present velocity. ``1``: the
+            present only.
         tracker: the LiDAR tracker's settings (:class:`~tentarl.transforms.tracking.TrackerConfig`),
             read by the ``"lidar"`` and ``"lidar_map"`` sources.
 
@@ -105,6 +109,8 @@ class ObservationConfig:
     critic_walkers: int = 0
     walkers: int = 0
     walkers_source: str = "truth"
+    walkers_stack: int = 1
+    walkers_skip: int = 1
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
 
     def __post_init__(self) -> None:
@@ -129,6 +135,13 @@ class ObservationConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise ValueError(f"observation.{name}: must be an int >= 0 (0: none), got {v!r}")
+        for name in ("walkers_stack", "walkers_skip"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ValueError(f"observation.{name}: must be an int >= 1, got {v!r}")
+        if self.walkers_stack > 1 and not self.walkers:
+            raise ValueError(f"observation.walkers_stack={self.walkers_stack} with observation.walkers=0: "
+                             "set the walkers the policy reads (observation.walkers > 0)")
         if self.walkers_source not in WALKER_SOURCES:
             raise ValueError(f"observation.walkers_source: unknown {self.walkers_source!r}; known: {list(WALKER_SOURCES)}")
         if self.walkers_source != "truth" and not self.walkers:
@@ -202,7 +215,7 @@ def build_observation_transforms(config: ObservationConfig, env, *, robot: str |
     ``surround_sectors`` also ``"surround"`` ``[*batch, n_stack * surround_sectors]``
     (``config.vector_keys`` lists the vectors); with ``critic_walkers`` also
     ``"critic_walkers"`` ``[*batch, critic_walkers * 5]`` (``config.critic_keys``); with
-    ``walkers`` ``"walkers"`` ``[*batch, walkers * 5]`` (a policy input).
+    ``walkers`` ``"walkers"`` ``[*batch, walkers_stack * walkers * 5]`` (a policy input).
 
     Args:
         config: the observation variant.
@@ -266,6 +279,8 @@ def build_observation_transforms(config: ObservationConfig, env, *, robot: str |
         transforms.append(TargetObservation())
     if config.critic_walkers:
         transforms.append(WalkersInRobotFrame(slots=config.critic_walkers, out_key=CRITIC_WALKERS_KEY))
+    # the walkers of the present step; stacked over steps below when walkers_stack > 1
+    walkers_key = WALKERS_KEY if config.walkers_stack == 1 else "walkers_now"
     if config.walkers and config.walkers_source in ("lidar", "lidar_map"):
         pedestrians = getattr(env, "pedestrian_sim", None)
         needs_maps = config.walkers_source == "lidar_map"
@@ -275,7 +290,7 @@ def build_observation_transforms(config: ObservationConfig, env, *, robot: str |
                              "(env.pedestrian_sim for the walkers' body radius, env.config.action_duration for the "
                              f"step time{', env.maps for the static map' if needs_maps else ''})")
         common = dict(slots=config.walkers, lidar_origin=_lidar_origin(env), body_radius=pedestrians.radius,
-                      step_time=env.config.action_duration, tracker=config.tracker, out_key=WALKERS_KEY)
+                      step_time=env.config.action_duration, tracker=config.tracker, out_key=walkers_key)
         if needs_maps:
             from tentarl.transforms.people_detector import DetectedWalkers
 
@@ -284,7 +299,11 @@ def build_observation_transforms(config: ObservationConfig, env, *, robot: str |
         else:
             transforms.append(TrackedWalkers(**common))
     elif config.walkers:
-        transforms.append(WalkersInRobotFrame(slots=config.walkers, out_key=WALKERS_KEY))
+        transforms.append(WalkersInRobotFrame(slots=config.walkers, out_key=walkers_key))
+    if config.walkers and config.walkers_stack > 1:
+        transforms.append(SkipFrameStack(config.walkers_stack, config.walkers_skip, layout="flat", in_key=walkers_key,
+                                         out_key=WALKERS_KEY))
+        dropped.append(walkers_key)
     prims = env.primitives
     transforms.append(PreviousAction(prims.actions, rest_index=prims.rest_action_index))
     if config.drop_raw:
