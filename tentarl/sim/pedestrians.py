@@ -745,14 +745,13 @@ class PedestrianSimulator:
             >>> import torch
             >>> from tentarl.sim.maps import load_map
             >>> from tentarl.sim.pedestrians import PedestrianSimulator
-            >>> sim = PedestrianSimulator([load_map("m2")], avoid_walls=True)
+            >>> sim = PedestrianSimulator([load_map("t2d")])
             >>> sim.reset(torch.tensor([True]), generator=torch.Generator().manual_seed(0))
-            >>> for _ in range(10):
-            ...     sim.step(0.15)
-            >>> before = sim.positions.clone()
-            >>> positions, velocities = sim.forecast(5, 0.15)
-            >>> tuple(positions.shape), bool(torch.equal(sim.positions, before))
-            ((1, 5, 1, 2), True)
+            >>> sim.step(0.15)
+            >>> before = sim.state.clone()
+            >>> positions, velocities = sim.forecast(20, 0.15)  # 3 s ahead
+            >>> tuple(positions.shape), bool(torch.equal(sim.state, before))
+            ((1, 20, 6, 2), True)
         """
         if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
             raise ValueError(f"steps: expected an int >= 1, got {steps!r}")
