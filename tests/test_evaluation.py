@@ -273,3 +273,11 @@ def test_eval_help_lists_its_own_groups(capsys):
     lines = {ln.split(":")[0]: ln for ln in groups.splitlines() if ":" in ln}
     assert "paper_random" in lines["suite"] and "teb" in lines["planner"] and "turtlebot3_reverse" in lines["robots"]
     assert not {"recipe", "protocol", "ppo", "map"} & set(lines)
+
+
+def test_config_json_records_the_planner_group_only_for_a_planner(tmp_path):
+    # for the others it is null: tests/test_foresight.py
+    evaluate(["policy=tentabot_heuristic", "planner.w_occupancy=2.0", "maps=[t0s]", "episodes=1", "max_steps=3",
+              "plots=false", f"output_dir={tmp_path / 'planner'}"])
+    config = json.loads((tmp_path / "planner" / "config.json").read_text())
+    assert config["planner"]["w_occupancy"] == 2.0 and config["planner_config"]["w_occupancy"] == 2.0

@@ -205,6 +205,7 @@ def test_tentarl_eval_takes_foresight_settings_a_label_and_refuses_unknown_ones(
               "episodes=1", "max_steps=120", "plots=false", f"output_dir={out}"])
     config = json.loads((out / "config.json").read_text())
     assert config["planner_config"]["horizon"] == 8 and config["planner_config"]["prediction"] == "recorded"
+    assert config["planner"] is None  # the planner group drives nothing here
     assert json.loads((out / "results.json").read_text())["rows"][0]["policy"] == "short_horizon"
     for bad, message in [("foresight.horizn=8", "unknown setting 'horizn'"),
                          ("foresight.prediction=recorded", "foresight.prediction is set by the policy"),

@@ -88,8 +88,7 @@ def run_evaluation(config: Any, *, echo: Any = print) -> dict[str, Any]:
                             "seconds": seconds}, out_dir / "results.json"),
         "episodes": write_json({name: [e.to_dict() for e in map_logs] for name, map_logs in logs.items()},
                                out_dir / "episodes.json"),
-        "config": write_json({**config.to_dict(), "resolved_policy": source.name,
-                              "planner_config": _asdict(source.planner_config)}, out_dir / "config.json"),
+        "config": write_json(_recorded_settings(config, source), out_dir / "config.json"),
     }
     if suite is not None:  # suite.json (per map and per family) and families.md
         from tentarl.evaluation.suites import write_suite_results
@@ -115,6 +114,15 @@ def _planners() -> list[str]:
     from tentarl.planners import PLANNERS
 
     return list(PLANNERS)
+
+
+def _recorded_settings(config: Any, source: Any) -> dict[str, Any]:
+    """What ``config.json`` records: the settings, the policy they resolved to and its planner's
+    settings; the ``planner`` group only where the policy is a planner (else it drives nothing)."""
+    settings = {**config.to_dict(), "resolved_policy": source.name, "planner_config": _asdict(source.planner_config)}
+    if source.kind != "planner":
+        settings["planner"] = None
+    return settings
 
 
 def _asdict(x: Any) -> Any:
