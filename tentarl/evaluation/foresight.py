@@ -306,8 +306,10 @@ class ForesightPlanner(Planner):
     Args:
         env: the env it drives (a :class:`tentarl.envs.NavigationEnv` or a ``TransformedEnv``).
         future: the walkers of ``env``'s episodes (:func:`record_walker_future` on an env of the
-            same seed).
-        config: its settings.
+            same seed); only with ``config.prediction="recorded"``.
+        config: its settings. With ``prediction="social_force"`` the planner forecasts from
+            ``env.pedestrian_sim`` (:meth:`~tentarl.sim.pedestrians.PedestrianSimulator.forecast`,
+            with each walker's acceleration over the last step).
 
     Raises:
         ValueError: a ``future`` of another world count than ``env``; at a step, walkers that are
