@@ -64,6 +64,7 @@ nav:
       - Evaluation: evaluation.md
       - Replay of robot data: replay.md
       - Stable-baselines3: sb3.md
+      - Results at a glance: results-summary.md
       - Results: results.md
       - Benchmarks: benchmarks.md
       - "Tests: what the suite proves": testing.md
