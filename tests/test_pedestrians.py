@@ -330,3 +330,35 @@ def test_a_bad_step_count_or_acceleration_is_named():
         sim.forecast(0, DT)
     with pytest.raises(ValueError, match=r"acceleration: expected shape \[1, \d+, 2\], got \[1, 2\]"):
         sim.forecast(3, DT, acceleration=torch.zeros(1, 2))
+
+
+def test_tracked_walkers_are_forecast_as_the_simulator_forecasts_its_own():
+    """A tracker's walkers on a for_tracks simulator: the same forecast as the true walkers' own
+    (a corridor: no groups, which a tracker could not know)."""
+    maps = [resolve_world("corridor/7@1"), resolve_world("corridor/8@0.5")]
+    sim = _walking(maps, steps=15)
+    own, _ = sim.forecast(12, DT)
+    tracks = PedestrianSimulator.for_tracks(maps, sim.num_pedestrians)
+    before, present = tracks.state.clone(), tracks.active.clone()
+    told, _ = tracks.forecast(12, DT, positions=sim.positions, velocities=sim.velocities, active=sim.active)
+    torch.testing.assert_close(told, own)
+    assert torch.equal(tracks.state, before) and torch.equal(tracks.active, present)
+    # fewer walkers seen than there are: the others are simply absent
+    seen = sim.active.clone()
+    seen[:, 0] = False
+    partial, _ = tracks.forecast(12, DT, positions=sim.positions, velocities=sim.velocities, active=seen)
+    assert bool((partial[:, :, 0] == 0).all()) and torch.isfinite(partial).all()
+
+
+def test_bad_tracks_are_named():
+    maps = [resolve_world("corridor/5@1")]
+    with pytest.raises(ValueError, match="slots: expected an int >= 1, got 0"):
+        PedestrianSimulator.for_tracks(maps, 0)
+    tracks = PedestrianSimulator.for_tracks(maps, 3)
+    xy = torch.zeros(1, 3, 2, dtype=torch.float64)
+    with pytest.raises(ValueError, match="give positions, velocities and active together"):
+        tracks.forecast(2, DT, positions=xy)
+    with pytest.raises(ValueError, match=r"active: expected shape \[1, 3\], got \[1, 2\]"):
+        tracks.forecast(2, DT, positions=xy, velocities=xy, active=torch.ones(1, 2, dtype=torch.bool))
+    with pytest.raises(ValueError, match=r"velocities: expected shape \[1, 3, 2\], got \[3, 2\]"):
+        tracks.forecast(2, DT, positions=xy, velocities=xy[0], active=torch.ones(1, 3, dtype=torch.bool))

@@ -56,6 +56,7 @@ from collections.abc import Sequence
 
 import torch
 
+from tentarl.sim.map_model import MAX_PEDESTRIAN_SPEED
 from tentarl.sim.maps import BoxObstacle, MapSpec, check_map_list
 
 __all__ = ["PedestrianSimulator", "STANDING_SPEED", "walker_heading"]
@@ -317,7 +318,7 @@ class PedestrianSimulator:
 
         eye = torch.eye(p, dtype=dtype, device=self.device)
         self._self_off = eye * _FAR  # self-pairs pushed far away: no force, no NaN
-        self._off_x = (~active).to(dtype) * (_FAR * 10) * (1 + torch.arange(p, device=self.device, dtype=dtype))
+        self._off_x = self._far_offsets(active)
 
         # ---- state (separate x / y tensors, see the helpers)
         z = torch.zeros(n, p, **kw)
@@ -714,12 +715,50 @@ class PedestrianSimulator:
             self._vx, self._vy = vx * f, vy * f
             self._advance_waypoints()
 
+    @classmethod
+    def for_tracks(cls, maps: Sequence[MapSpec], slots: int, **options) -> PedestrianSimulator:
+        """A simulator of ``slots`` walkers per world of its own, to :meth:`forecast` walkers that
+        a tracker reports (``positions=``, ``velocities=``, ``active=``) among the walls and
+        obstacles of ``maps``.
+
+        Its walkers have no route, group or cruise speed of their own (a forecast reads them back
+        from the given motion); they avoid the walls, and the robot is left out. ``options`` go
+        to the constructor (``dtype``, ``device``, ``field_resolution``, the force factors).
+
+        Examples:
+            >>> import torch
+            >>> from tentarl.sim.maps import load_map
+            >>> from tentarl.sim.pedestrians import PedestrianSimulator
+            >>> sim = PedestrianSimulator.for_tracks([load_map("t1d")], 2)
+            >>> seen = torch.tensor([[[-3.5, -2.1], [0.0, 0.0]]], dtype=torch.float64)  # 2.7 m from any wall
+            >>> walking = torch.tensor([[[0.5, 0.0], [0.0, 0.0]]], dtype=torch.float64)
+            >>> ahead, _ = sim.forecast(4, 0.25, positions=seen, velocities=walking,
+            ...                         active=torch.tensor([[True, False]]))
+            >>> [round(float(x), 2) for x in ahead[0, :, 0, 0]]  # 0.5 m/s along x, nothing in the way
+            [-3.38, -3.25, -3.12, -3.0]
+        """
+        import dataclasses
+
+        from tentarl.sim.maps import PedestrianGroup
+
+        if isinstance(slots, bool) or not isinstance(slots, int) or slots < 1:
+            raise ValueError(f"slots: expected an int >= 1, got {slots!r}")
+        tracks = []
+        for m in maps:
+            region = m.start_regions[0]
+            here = ((region.x[0] + region.x[1]) / 2, (region.y[0] + region.y[1]) / 2)
+            tracks.append(dataclasses.replace(m, pedestrians=tuple(
+                PedestrianGroup(name=f"track{i}", start=here, waypoints=(here,), speed_mean=1.0, speed_std=0.0)
+                for i in range(slots)), pedestrians_avoid_walls=True))
+        return cls(tracks, avoid_walls=True, react_to_robot=False, **options)
+
     # what :meth:`forecast` changes and puts back
     _FORECAST_STATE = ("_px", "_py", "_vx", "_vy", "_tx", "_ty", "_vmax", "_wp_idx", "_wp_r2", "_random_goal",
-                       "_any_random", "_routed", "_robot_prev", "react_to_robot")
+                       "_any_random", "_routed", "_robot_prev", "react_to_robot", "active", "_amask", "_off_x")
 
-    def forecast(self, steps: int, dt: float, *,
-                 acceleration: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+    def forecast(self, steps: int, dt: float, *, acceleration: torch.Tensor | None = None,
+                 positions: torch.Tensor | None = None, velocities: torch.Tensor | None = None,
+                 active: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         """Where the model expects the walkers over the next ``steps`` steps of ``dt``, from their
         present state alone: not knowing where they are going.
 
@@ -737,6 +776,10 @@ class PedestrianSimulator:
             dt: Duration of each (s of simulation time).
             acceleration: ``[N, P, 2]`` the walkers' present accelerations (m/s^2 of simulation
                 time), e.g. the change of their velocities over the last step.
+            positions, velocities, active: ``[N, P, 2]``, ``[N, P, 2]`` and ``[N, P]`` bool: walkers
+                to forecast in place of the simulator's own (all three together; e.g. a
+                tracker's, on a simulator made by :meth:`for_tracks`). Groups are the
+                simulator's.
 
         Returns:
             ``[N, steps, P, 2]`` positions and velocities after each step (inactive rows zero).
@@ -756,10 +799,17 @@ class PedestrianSimulator:
         if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
             raise ValueError(f"steps: expected an int >= 1, got {steps!r}")
         shape = (self.num_worlds, self.num_pedestrians, 2)
-        if acceleration is not None and tuple(acceleration.shape) != shape:
-            raise ValueError(f"acceleration: expected shape {list(shape)}, got {list(acceleration.shape)}")
+        given = [x is not None for x in (positions, velocities, active)]
+        if any(given) and not all(given):
+            raise ValueError("forecast: give positions, velocities and active together (or none of them)")
+        for name, value, want in (("acceleration", acceleration, shape), ("positions", positions, shape),
+                                  ("velocities", velocities, shape), ("active", active, shape[:2])):
+            if value is not None and tuple(value.shape) != want:
+                raise ValueError(f"{name}: expected shape {list(want)}, got {list(value.shape)}")
         saved = {name: getattr(self, name) for name in self._FORECAST_STATE}
         try:
+            if positions is not None:
+                self._set_walkers(positions, velocities, active)
             f = self._factor
             vx, vy = self._vx / f, self._vy / f  # pedsim clock
             speed = torch.sqrt(vx * vx + vy * vy)
@@ -774,7 +824,11 @@ class PedestrianSimulator:
                 push_x, push_y = push_x - a[..., 0] / (f * f), push_y - a[..., 1] / (f * f)
             tau = self._tau_p / self.desired_factor
             wx, wy = (vx - tau * push_x) * self._amask, (vy - tau * push_y) * self._amask
+            # no cruise speed beyond a walker's (a walker pressed against a wall reads a huge push)
             want = torch.sqrt(wx * wx + wy * wy)
+            cap = (MAX_PEDESTRIAN_SPEED / f / want.clamp(min=1e-12)).clamp(max=1.0)
+            wx, wy = wx * cap, wy * cap
+            want = want * cap
             walks = want > STANDING_SPEED / f
             reach = torch.where(walks, _FAR / want.clamp(min=1e-12), torch.zeros_like(want))
             self._tx, self._ty = self._px + wx * reach, self._py + wy * reach
@@ -792,6 +846,21 @@ class PedestrianSimulator:
             for name, value in saved.items():
                 setattr(self, name, value)
         return torch.stack(positions, dim=1), torch.stack(velocities, dim=1)
+
+    def _far_offsets(self, active: torch.Tensor) -> torch.Tensor:
+        """``[N, P]`` x offsets that move absent walkers far apart and away (no force, no NaN)."""
+        p = self.num_pedestrians
+        return (~active).to(self.dtype) * (_FAR * 10) * (1 + torch.arange(p, device=self.device, dtype=self.dtype))
+
+    def _set_walkers(self, positions: torch.Tensor, velocities: torch.Tensor, active: torch.Tensor) -> None:
+        """Replace the walkers' positions, velocities and which are there (for :meth:`forecast`)."""
+        kw = dict(dtype=self.dtype, device=self.device)
+        self.active = active.to(device=self.device, dtype=torch.bool)
+        self._amask = self.active.to(self.dtype)
+        self._off_x = self._far_offsets(self.active)
+        positions, velocities = positions.to(**kw) * self._amask[..., None], velocities.to(**kw) * self._amask[..., None]
+        self._px, self._py = positions[..., 0], positions[..., 1]
+        self._vx, self._vy = velocities[..., 0], velocities[..., 1]
 
     @property
     def state(self) -> torch.Tensor:
