@@ -32,7 +32,7 @@ from test_oracle import _room
     ("margin", -0.1, "margin must be a finite number >= 0"),
     ("resolution", float("nan"), "resolution must be a finite number > 0"),
     ("piece", 3, r"piece \(3\) must divide horizon \(20\)"),
-    ("prediction", "kalman", r"prediction: unknown 'kalman'; known: \['recorded', 'constant_velocity', 'social_force'\]"),
+    ("prediction", "kalman", r"prediction: unknown 'kalman'; known: \['recorded', 'constant_velocity', 'social_force', 'detected_social_force'\]"),
 ])
 def test_bad_settings_are_refused_by_name(field, value, message):
     with pytest.raises(ValueError, match=message):
@@ -188,7 +188,8 @@ def test_constant_velocity_carries_each_walker_on_and_needs_no_future():
 
 
 @pytest.mark.parametrize("policy, prediction", [("foresight_cv", "constant_velocity"),
-                                                ("foresight_social", "social_force")])
+                                                ("foresight_social", "social_force"),
+                                                ("foresight_detected", "detected_social_force")])
 def test_tentarl_eval_runs_the_present_state_planners_on_walkers_that_react(tmp_path, policy, prediction):
     """Without foresight, walkers that react are fine: the planner reads their present state
     (``policy=foresight`` refuses them: tests/test_oracle.py)."""

@@ -9,7 +9,7 @@ import pytest
 import torch
 from tensordict import TensorDict
 
-from tentarl.transforms import ObservationConfig, WalkersInRobotFrame, walkers_in_robot_frame
+from tentarl.transforms import ObservationConfig, WalkersInRobotFrame, walkers_in_robot_frame, walkers_in_world_frame
 
 TINY = ["ppo.num_envs=2", "ppo.frames_per_batch=16", "ppo.minibatch_size=8", "ppo.epochs=1",
         "progress=false", "checkpoint_interval=1"]
@@ -186,3 +186,20 @@ def test_protocol_worlds_patrol_surround_caution_detected_history_stacks_the_det
     assert history == dataclasses.replace(
         detected, protocol_name="worlds_patrol_surround_caution_detected_history",
         observation=dataclasses.replace(detected.observation, walkers_stack=3, walkers_skip=2))
+
+
+def test_walker_slots_go_back_to_the_world_frame():
+    gen = torch.Generator().manual_seed(4)
+    pose = torch.rand(3, 3, generator=gen, dtype=torch.float64) * torch.tensor([4.0, 4.0, 6.3], dtype=torch.float64)
+    velocity = torch.rand(3, 2, generator=gen, dtype=torch.float64)
+    peds = torch.rand(3, 5, 4, generator=gen, dtype=torch.float64) * 4 - 1
+    active = torch.rand(3, 5, generator=gen) < 0.7
+    rows = walkers_in_robot_frame(pose, velocity, peds, active, slots=6, max_distance=6.0)
+    xy, v, present = walkers_in_world_frame(pose, velocity, rows.flatten(-2))
+    assert present.sum(-1).tolist() == active.sum(-1).tolist()  # all within 6 m; the sixth slot empty
+    for world in range(3):
+        got = torch.cat([xy[world][present[world]], v[world][present[world]]], -1)
+        want = peds[world][active[world]]
+        # nearest first against the given order: compare as sets of rows
+        assert torch.allclose(got[got[:, 0].argsort()], want[want[:, 0].argsort()], atol=1e-9)
+    assert bool((xy[~present] == 0).all() and (v[~present] == 0).all())

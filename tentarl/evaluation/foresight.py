@@ -101,7 +101,8 @@ class ForesightConfig:
             and the raster's errors.
         resolution: cell size of the static raster and the geodesic field (m).
         substeps: integration steps of the drive model per action.
-        walkers: the walkers checked per world and step: those nearest the robot over the horizon.
+        walkers: the walkers checked per world and step: those nearest the robot over the horizon
+            (with ``"detected_social_force"`` also the detector's slots).
         prediction: where the planner expects the walkers: ``"recorded"`` (their recorded
             future, :func:`record_walker_future`: the lower bound), ``"constant_velocity"``
             (each walker's present position and velocity, from the env's ground truth, carried
@@ -109,7 +110,11 @@ class ForesightConfig:
             ``"social_force"`` (the same present state run on by the walkers' own social force
             model, each walker keeping its present direction and speed as its intention:
             :meth:`tentarl.sim.pedestrians.PedestrianSimulator.forecast`; what perfect sensing and
-            a perfect model of how walkers avoid each other and the walls give, without their goals).
+            a perfect model of how walkers avoid each other and the walls give, without their goals)
+            or ``"detected_social_force"`` (the walkers a LiDAR-map people detector finds, in the
+            env's ``"walkers"`` slots, run on by the same model on a
+            :meth:`~tentarl.sim.pedestrians.PedestrianSimulator.for_tracks` simulator: no ground
+            truth about the walkers).
         seed: seed of the candidates' draws.
 
     Examples:
@@ -300,6 +305,15 @@ def _clearance_fields(maps: list, *, resolution: float) -> RasterTable:
     return RasterTable([done[spec] for spec in maps], resolution=resolution)
 
 
+def _headings(now: torch.Tensor, ahead: torch.Tensor) -> torch.Tensor:
+    """``[N, H, P]`` the walkers' box headings along a forecast's velocities ``ahead`` ``[N, H, P, 2]``,
+    from their present velocities ``now`` ``[N, P, 2]`` (:func:`walker_heading`)."""
+    yaw = [walker_heading(now, torch.zeros(now.shape[:2], dtype=now.dtype))]
+    for step in range(ahead.shape[1]):
+        yaw.append(walker_heading(ahead[:, step], yaw[-1]))
+    return torch.stack(yaw[1:], dim=1)
+
+
 class ForesightPlanner(Planner):
     """Sampling model-predictive control with the walkers' future known (see the module docstring).
 
@@ -334,6 +348,12 @@ class ForesightPlanner(Planner):
         self.future = future
         self.pedestrian_sim = base.pedestrian_sim if self.config.prediction == "social_force" else None
         self.maps = list(base.maps)
+        self.tracks = None  # the model of the detected walkers
+        if self.config.prediction == "detected_social_force":
+            from tentarl.sim.pedestrians import PedestrianSimulator
+
+            self.in_keys = [*self.in_keys, "walkers"]
+            self.tracks = PedestrianSimulator.for_tracks(self.maps, self.config.walkers)
         self.half_size = torch.tensor([[m.pedestrian_size[0] / 2, m.pedestrian_size[1] / 2] for m in self.maps],
                                       dtype=torch.float64)
         self.dt = float(cfg.action_duration)
@@ -425,6 +445,18 @@ class ForesightPlanner(Planner):
         h = self.config.horizon
         if self.future is not None:
             return self.future.window(self.steps + 1, h)
+        if self.tracks is not None:  # the detected walkers, in the world frame, run on by the model
+            from tentarl.transforms.privileged import walkers_in_world_frame
+
+            pose = tensordict.get("robot_pose").to(torch.float64).cpu()
+            velocity = tensordict.get("robot_velocity").to(torch.float64).cpu()
+            slots = tensordict.get("walkers").to(torch.float64).cpu()
+            xy, v, present = walkers_in_world_frame(pose, velocity, slots)
+            if xy.shape[1] != self.tracks.num_pedestrians:
+                raise ValueError(f"foresight_detected: the env's 'walkers' hold {xy.shape[1]} slots, the planner "
+                                 f"expects foresight.walkers={self.tracks.num_pedestrians}")
+            pos, vel = self.tracks.forecast(h, self.dt, positions=xy, velocities=v, active=present)
+            return pos, _headings(v, vel), present[:, None].expand(-1, h, -1)
         peds, active = _walker_rows(tensordict)
         if self.pedestrian_sim is not None:
             # their accelerations over the last step (none yet at the first: steady motion)
@@ -435,10 +467,7 @@ class ForesightPlanner(Planner):
             ahead = sim.forecast(h, self.dt, acceleration=None if acceleration is None
                                  else acceleration.to(device=sim.device, dtype=sim.dtype))
             pos, vel = (t.to(torch.float64).cpu() for t in ahead)
-            yaw = [walker_heading(peds[..., 2:4], torch.zeros(peds.shape[:2], dtype=torch.float64))]
-            for step in range(h):
-                yaw.append(walker_heading(vel[:, step], yaw[-1]))
-            return pos, torch.stack(yaw[1:], dim=1), active[:, None].expand(-1, h, -1)
+            return pos, _headings(peds[..., 2:4], vel), active[:, None].expand(-1, h, -1)
         ahead = torch.arange(1, h + 1, dtype=torch.float64)[None, :, None, None] * self.dt
         pos = peds[:, None, :, :2] + ahead * peds[:, None, :, 2:4]
         yaw = walker_heading(peds[..., 2:4], torch.zeros(peds.shape[:2], dtype=torch.float64))[:, None].expand(-1, h, -1)

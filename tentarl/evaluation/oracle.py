@@ -68,7 +68,7 @@ from torchrl.envs.utils import step_mdp
 
 from tentarl.evaluation.metrics import EpisodeLog
 
-__all__ = ["FORESIGHT", "FORESIGHT_CV", "FORESIGHT_PREDICTIONS", "FORESIGHT_SOCIAL", "NEED_FIXED_FUTURE", "ORACLE", "ORACLES", "ORACLE_UNICYCLE", "OracleRobot", "SpaceTimeReach", "UnicycleReach",
+__all__ = ["FORESIGHT", "FORESIGHT_CV", "FORESIGHT_DETECTED", "FORESIGHT_PREDICTIONS", "FORESIGHT_SOCIAL", "NEED_FIXED_FUTURE", "ORACLE", "ORACLES", "ORACLE_UNICYCLE", "OracleRobot", "SpaceTimeReach", "UnicycleReach",
            "check_forward_only", "check_oracle_env_config", "grow", "heading_kernels", "oracle_episodes", "step_half_widths"]
 
 #: the ``policy=`` name of the oracle (the relaxed robot moves in any direction)
@@ -86,12 +86,20 @@ FORESIGHT_CV = "foresight_cv"
 #: (:meth:`tentarl.sim.pedestrians.PedestrianSimulator.forecast`: the env's ground truth and its
 #: pedestrian model, not their waypoints or goals)
 FORESIGHT_SOCIAL = "foresight_social"
+#: the ``policy=`` name of the same planner on the walkers a people detector finds in the robot's
+#: LiDAR scan and its map (:class:`tentarl.transforms.DetectedWalkers`, as the detected protocol's
+#: policies see them), forecast by the walkers' social force model: no ground truth about the
+#: walkers, but the map, the robot's pose on it and the pedestrian model's parameters
+FORESIGHT_DETECTED = "foresight_detected"
 #: how each planner of :mod:`tentarl.evaluation.foresight` expects the walkers
 #: (:attr:`tentarl.evaluation.foresight.ForesightConfig.prediction`), by ``policy=`` name
-FORESIGHT_PREDICTIONS = {FORESIGHT: "recorded", FORESIGHT_CV: "constant_velocity", FORESIGHT_SOCIAL: "social_force"}
-#: every ``policy=`` name that reads what no sensor gives (the walkers' future, or their exact
-#: state), with the kinematics of the robot it moves: :meth:`OracleRobot.of_env`'s for the two
-#: upper bounds, ``"real"`` for the planners of :mod:`tentarl.evaluation.foresight`
+FORESIGHT_PREDICTIONS = {FORESIGHT: "recorded", FORESIGHT_CV: "constant_velocity", FORESIGHT_SOCIAL: "social_force",
+                         FORESIGHT_DETECTED: "detected_social_force"}
+#: every ``policy=`` name that runs no checkpoint and no planner config (the bounds, which read what
+#: no sensor gives: the walkers' future or their exact state; and ``foresight_detected``, which
+#: reads the detector's walkers), with the kinematics of the robot it moves:
+#: :meth:`OracleRobot.of_env`'s for the two upper bounds, ``"real"`` for the planners of
+#: :mod:`tentarl.evaluation.foresight`
 ORACLES = {ORACLE: "any", ORACLE_UNICYCLE: "unicycle", **{name: "real" for name in FORESIGHT_PREDICTIONS}}
 #: the names of :data:`ORACLES` that read the walkers' future, fixed by the seed only when the
 #: walkers do not react to the robot

@@ -13,7 +13,8 @@ raw :class:`tentarl.envs.NavigationEnv` for a planner; ``recipe=`` the checkpoin
 * ``foresight``: the lower bound of :mod:`tentarl.evaluation.foresight` (the real robot, driven by
   a planner that knows the walkers' future); ``foresight_cv``: the same planner on the walkers'
   exact present state, carried on at constant velocity; ``foresight_social``: that state run on by
-  the walkers' social force model;
+  the walkers' social force model; ``foresight_detected``: the walkers a LiDAR-map detector finds,
+  run on by that model;
 * anything else: a run folder of ``tentarl-train`` (holding ``checkpoint.pt``) or a checkpoint
   file, loaded with ``weights_only=True``: its ``"policy"`` weights and ``"policy_spec"`` are
   needed. The learned policy acts greedily (the most likely action).
@@ -25,7 +26,7 @@ Examples:
     >>> resolve_policy("/no/such/run")
     Traceback (most recent call last):
     ...
-    tentarl.training.checkpoint.CheckpointError: checkpoint '/no/such/run' does not exist (give a tentarl-train run folder, a checkpoint file, pretrained:NAME, one of ['foresight', 'foresight_cv', 'foresight_social', 'oracle', 'oracle_unicycle'] (the oracles) or one of ['dwa', 'teb', 'tentabot_heuristic'] (the planners))
+    tentarl.training.checkpoint.CheckpointError: checkpoint '/no/such/run' does not exist (give a tentarl-train run folder, a checkpoint file, pretrained:NAME, one of ['foresight', 'foresight_cv', 'foresight_detected', 'foresight_social', 'oracle', 'oracle_unicycle'] (the oracles) or one of ['dwa', 'teb', 'tentabot_heuristic'] (the planners))
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from tentarl.evaluation.oracle import FORESIGHT_PREDICTIONS, ORACLES
+from tentarl.evaluation.oracle import FORESIGHT_DETECTED, FORESIGHT_PREDICTIONS, ORACLES
 from tentarl.export import PRETRAINED_PREFIX, resolve_checkpoint
 from tentarl.training.checkpoint import CHECKPOINT_NAME, CheckpointError, load_checkpoint
 from tentarl.training.pretrained import list_pretrained
@@ -134,8 +135,16 @@ class PolicySource:
             if self.planner in NEED_FIXED_FUTURE:
                 check_oracle_env_config(self.env_config)
             options.setdefault("use_depth_camera", False)
-            return make_env(map=maps, robot=self.robot, num_envs=num_envs, seed=seed, config=self.env_config,
-                            **options)
+            env = make_env(map=maps, robot=self.robot, num_envs=num_envs, seed=seed, config=self.env_config,
+                           **options)
+            if self.planner != FORESIGHT_DETECTED:
+                return env
+            from torchrl.envs import TransformedEnv
+
+            from tentarl.transforms.pipeline import lidar_walkers
+
+            # the walkers a people detector finds in the scan and the map, as the detected policies see them
+            return TransformedEnv(env, lidar_walkers(env, source="lidar_map", slots=self.planner_config.walkers))
         if self.kind == "planner":
             from tentarl.planners import planner_uses_depth
 
@@ -217,7 +226,7 @@ def resolve_policy(spec: str, *, planner_overrides: Any = None, robot: str | Non
     Args:
         spec: the value of ``policy=``.
         planner_overrides: the planner's config dataclass, or a mapping of fields to change
-            (planners; for ``foresight``, ``foresight_cv`` and ``foresight_social`` a mapping of
+            (planners; for ``foresight`` and its variants a mapping of
             :class:`~tentarl.evaluation.foresight.ForesightConfig` fields).
         robot: planners and the oracle: the robot to drive (``None``: ``turtlebot3``). For a
             checkpoint it must be ``None`` or the checkpoint's own robot.

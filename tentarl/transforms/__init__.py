@@ -16,7 +16,7 @@ from tentarl.transforms.occupancy import OccupancyEncoder, sensor_keys
 from tentarl.transforms.pipeline import (CRITIC_WALKERS_KEY, FRAMES_KEY, OBSERVATION_KINDS, SURROUND_KEY, VECTOR_KEYS,
                                          WALKER_SOURCES, WALKERS_KEY, ObservationConfig, build_observation_transforms)
 from tentarl.transforms.privileged import (WALKER_FEATURES, WALKER_RANGE, WalkersInRobotFrame, walker_bounds,
-                                          walkers_in_robot_frame)
+                                          walkers_in_robot_frame, walkers_in_world_frame)
 from tentarl.transforms.robot_state import PreviousAction, TargetObservation, goal_in_robot_frame
 from tentarl.transforms.people_detector import DetectedWalkers, associate_nearest, cluster_returns, moving_returns
 from tentarl.transforms.tracking import TrackedWalkers, TrackerConfig, WalkerTracks, detect_walkers
@@ -49,6 +49,7 @@ __all__ = [
     "ring_edges",
     "WalkersInRobotFrame",
     "walkers_in_robot_frame",
+    "walkers_in_world_frame",
     "walker_bounds",
     "WALKER_FEATURES",
     "WALKER_RANGE",

@@ -15,7 +15,7 @@ from tentarl.transforms.privileged import WalkersInRobotFrame
 from tentarl.transforms.robot_state import PreviousAction, TargetObservation
 from tentarl.transforms.tracking import TrackedWalkers, TrackerConfig
 
-__all__ = ["ObservationConfig", "OBSERVATION_KINDS", "build_observation_transforms", "FRAMES_KEY", "VECTOR_KEYS",
+__all__ = ["ObservationConfig", "OBSERVATION_KINDS", "build_observation_transforms", "lidar_walkers", "FRAMES_KEY", "VECTOR_KEYS",
            "SURROUND_KEY", "CRITIC_WALKERS_KEY", "WALKERS_KEY", "WALKER_SOURCES"]
 
 OBSERVATION_KINDS = ("tentabot", "laser", "laser_image", "laser_rings")
@@ -188,6 +188,42 @@ def _lidar_info(env) -> tuple[Any, float, float]:
     return lidar.angles, float(lidar.range_min), float(lidar.range_max)
 
 
+def lidar_walkers(env, *, source: str, slots: int, tracker: TrackerConfig | None = None,
+                  out_key: str = WALKERS_KEY) -> Transform:
+    """The people tracker over ``env``'s LiDAR that fills ``slots`` walker slots at ``out_key``:
+    ``source="lidar"`` (:class:`~tentarl.transforms.tracking.TrackedWalkers`) or ``"lidar_map"``
+    (:class:`~tentarl.transforms.people_detector.DetectedWalkers`), as ``observation.walkers_source``.
+
+    Raises:
+        ValueError: another source, or an env that is not the navigation env (it needs the
+            walkers' body radius, the step time and, for ``"lidar_map"``, the static maps).
+
+    Examples:
+        >>> from tentarl.envs import make_env
+        >>> from tentarl.transforms.pipeline import lidar_walkers
+        >>> env = make_env(map="t0d", num_envs=2, seed=0, use_depth_camera=False)
+        >>> type(lidar_walkers(env, source="lidar_map", slots=4)).__name__
+        'DetectedWalkers'
+    """
+    if source not in ("lidar", "lidar_map"):
+        raise ValueError(f"walkers from the LiDAR: source must be 'lidar' or 'lidar_map', got {source!r}")
+    pedestrians = getattr(env, "pedestrian_sim", None)
+    needs_maps = source == "lidar_map"
+    missing_maps = needs_maps and getattr(env, "maps", None) is None
+    if pedestrians is None or getattr(env, "config", None) is None or missing_maps:
+        raise ValueError(f"observation.walkers_source={source!r} needs the navigation env "
+                         "(env.pedestrian_sim for the walkers' body radius, env.config.action_duration for the "
+                         f"step time{', env.maps for the static map' if needs_maps else ''})")
+    common = dict(slots=slots, lidar_origin=_lidar_origin(env), body_radius=pedestrians.radius,
+                  step_time=env.config.action_duration, tracker=tracker or TrackerConfig(), out_key=out_key)
+    if needs_maps:
+        from tentarl.transforms.people_detector import DetectedWalkers
+
+        return DetectedWalkers(env.maps, full_circle=env.lidar.full_circle, seed=getattr(env, "initial_seed", 0),
+                               **common)
+    return TrackedWalkers(**common)
+
+
 def _lidar_origin(env) -> tuple[float, float]:
     """The LiDAR's ``(x, y)`` in R, as the env knows it from the robot's kinematic chain."""
     origin = getattr(env, "lidar_origin", None)
@@ -282,22 +318,8 @@ def build_observation_transforms(config: ObservationConfig, env, *, robot: str |
     # the walkers of the present step; stacked over steps below when walkers_stack > 1
     walkers_key = WALKERS_KEY if config.walkers_stack == 1 else "walkers_now"
     if config.walkers and config.walkers_source in ("lidar", "lidar_map"):
-        pedestrians = getattr(env, "pedestrian_sim", None)
-        needs_maps = config.walkers_source == "lidar_map"
-        missing_maps = needs_maps and getattr(env, "maps", None) is None
-        if pedestrians is None or getattr(env, "config", None) is None or missing_maps:
-            raise ValueError(f"observation.walkers_source={config.walkers_source!r} needs the navigation env "
-                             "(env.pedestrian_sim for the walkers' body radius, env.config.action_duration for the "
-                             f"step time{', env.maps for the static map' if needs_maps else ''})")
-        common = dict(slots=config.walkers, lidar_origin=_lidar_origin(env), body_radius=pedestrians.radius,
-                      step_time=env.config.action_duration, tracker=config.tracker, out_key=walkers_key)
-        if needs_maps:
-            from tentarl.transforms.people_detector import DetectedWalkers
-
-            transforms.append(DetectedWalkers(env.maps, full_circle=env.lidar.full_circle,
-                                              seed=getattr(env, "initial_seed", 0), **common))
-        else:
-            transforms.append(TrackedWalkers(**common))
+        transforms.append(lidar_walkers(env, source=config.walkers_source, slots=config.walkers,
+                                        tracker=config.tracker, out_key=walkers_key))
     elif config.walkers:
         transforms.append(WalkersInRobotFrame(slots=config.walkers, out_key=walkers_key))
     if config.walkers and config.walkers_stack > 1:

@@ -19,7 +19,8 @@ from torchrl.envs.transforms import Transform
 
 from tentarl.transforms._utils import leaf_spec, unbounded_like
 
-__all__ = ["WalkersInRobotFrame", "walkers_in_robot_frame", "walker_bounds", "WALKER_FEATURES", "WALKER_RANGE"]
+__all__ = ["WalkersInRobotFrame", "walkers_in_robot_frame", "walkers_in_world_frame", "walker_bounds", "WALKER_FEATURES",
+           "WALKER_RANGE"]
 
 #: the values per walker slot: position (x, y) and velocity relative to the robot (vx, vy),
 #: both in the robot frame, then 1 for a walker in the slot, 0 for an empty slot
@@ -94,6 +95,41 @@ def walkers_in_robot_frame(robot_pose: torch.Tensor, robot_velocity: torch.Tenso
     out[..., :k, :4] = torch.where(present[..., None], picked, 0.0)
     out[..., :k, 4] = present.to(out.dtype)
     return out
+
+
+def walkers_in_world_frame(robot_pose: torch.Tensor, robot_velocity: torch.Tensor,
+                           slots: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """The inverse of :func:`walkers_in_robot_frame`: walker slots back in the world frame.
+
+    Args:
+        robot_pose: ``[..., 3]`` ``(x, y, yaw)``; robot_velocity: ``[..., 2]`` ``(v, w)``.
+        slots: ``[..., S, 5]`` (or flat ``[..., S * 5]``) :data:`WALKER_FEATURES` rows.
+
+    Returns:
+        ``[..., S, 2]`` positions and velocities in the world frame (zero in empty slots) and
+        ``[..., S]`` bool, the slots that hold a walker.
+
+    Examples:
+        >>> import math, torch
+        >>> from tentarl.transforms.privileged import walkers_in_robot_frame, walkers_in_world_frame
+        >>> pose, vel = torch.tensor([[1.0, 0.0, math.pi / 2]]), torch.tensor([[0.5, 0.0]])
+        >>> peds = torch.tensor([[[1.0, 2.0, 0.0, -1.0]]])
+        >>> rows = walkers_in_robot_frame(pose, vel, peds, torch.tensor([[True]]), slots=2, max_distance=5.0)
+        >>> xy, v, present = walkers_in_world_frame(pose, vel, rows)
+        >>> [round(x, 3) + 0.0 for x in xy[0, 0].tolist() + v[0, 0].tolist()], present.tolist()
+        ([1.0, 2.0, 0.0, -1.0], [[True, False]])
+    """
+    if slots.shape[-1] != len(WALKER_FEATURES):
+        slots = slots.unflatten(-1, (-1, len(WALKER_FEATURES)))
+    pose = robot_pose.to(slots.dtype)[..., None, :]
+    cos, sin = torch.cos(pose[..., 2]), torch.sin(pose[..., 2])
+    present = slots[..., 4] > 0.5
+    x, y, vx, vy = slots[..., 0], slots[..., 1], slots[..., 2], slots[..., 3]
+    speed = robot_velocity.to(slots.dtype)[..., 0:1]  # [..., 1], against the slots [..., S]
+    position = torch.stack([pose[..., 0] + cos * x - sin * y, pose[..., 1] + sin * x + cos * y], -1)
+    velocity = torch.stack([cos * vx - sin * vy + speed * cos, sin * vx + cos * vy + speed * sin], -1)
+    keep = present[..., None]
+    return torch.where(keep, position, 0.0), torch.where(keep, velocity, 0.0), present
 
 
 def add_walker_slots_spec(observation_spec: Composite, key, slots: int) -> Composite:
