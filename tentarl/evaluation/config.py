@@ -35,7 +35,8 @@ class EvalConfig:
             ``foresight`` (a lower bound: the real robot driven by a planner that knows the
             walkers' future, :mod:`tentarl.evaluation.foresight`), or ``foresight_cv`` (the same
             planner on the walkers' exact present state, carried on at constant velocity), or
-            ``foresight_social`` (that state run on by the walkers' social force model).
+            ``foresight_social`` (that state run on by the walkers' social force model), or
+            ``foresight_detected`` (the walkers a LiDAR-map detector finds, run on by that model).
         maps: map names, YAML paths or generated world names (``corridor/17@0.8``).
         suite: a test suite that replaces ``maps`` (:mod:`tentarl.evaluation.suites`): on the
             command line the config group ``suite=paper|paper_random|procedural|testing``
@@ -77,7 +78,7 @@ class EvalConfig:
             people tracker's settings to change in this evaluation
             (:class:`~tentarl.transforms.tracking.TrackerConfig` fields, ``tracker.splits=1`` on the
             command line); the others stay as the checkpoint trained with. Empty: as trained.
-        foresight: ``policy=foresight``, ``foresight_cv`` or ``foresight_social``: the planner's settings to change
+        foresight: ``policy=foresight`` and its variants: the planner's settings to change
             (:class:`~tentarl.evaluation.foresight.ForesightConfig` fields but ``prediction``,
             ``foresight.horizon=30`` on the command line). Empty: its defaults.
 

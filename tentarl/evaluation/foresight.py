@@ -51,6 +51,11 @@ direction and speed as its intention (not its waypoints or goals, which no robot
 asks how much of the gap a model of how walkers avoid each other and the walls closes; it too
 runs on reacting walkers (predicted as if they did not react).
 
+``policy=foresight_detected`` has no ground truth about the walkers: it forecasts, with the same
+model, the walkers a LiDAR-map people detector finds (:class:`tentarl.transforms.DetectedWalkers`
+on the env, as the detected protocol's policies see them; a
+:meth:`~tentarl.sim.pedestrians.PedestrianSimulator.for_tracks` simulator of its slots).
+
 Examples:
     >>> from tentarl.envs import make_env
     >>> from tentarl.evaluation.foresight import ForesightConfig, foresight_episodes
