@@ -203,3 +203,55 @@ def test_walker_slots_go_back_to_the_world_frame():
         # nearest first against the given order: compare as sets of rows
         assert torch.allclose(got[got[:, 0].argsort()], want[want[:, 0].argsort()], atol=1e-9)
     assert bool((xy[~present] == 0).all() and (v[~present] == 0).all())
+
+
+def test_the_policy_reads_where_its_walkers_will_be():
+    from tentarl.envs import make_env
+    from tentarl.sim.pedestrians import PedestrianSimulator
+    from tentarl.training.config import recipe_config
+
+    cfg = recipe_config("tentabot_fc", overrides=["observation.walkers=2", "observation.walkers_forecast=[5,20]"])
+    assert cfg.observation.vector_keys[-2:] == ("walkers", "walkers_forecast")
+    env = make_env(map="t0d", num_envs=2, seed=1, recipe=cfg)
+    td = env.reset()
+    for _ in range(6):
+        td.set("action", torch.ones(2, dtype=torch.int64))
+        td = env.step(td)["next"]
+    forecast = td["walkers_forecast"].view(2, 2, 2, 2)  # world, slot, horizon, xy
+    # the same as the model's forecast of the slots' walkers, put in the robot frame
+    xy, v, present = walkers_in_world_frame(td["robot_pose"], td["robot_velocity"], td["walkers"])
+    tracks = PedestrianSimulator.for_tracks(env.maps, 2, dt_internal=env.config.action_duration)
+    ahead, _ = tracks.forecast(20, env.config.action_duration, positions=xy.double(), velocities=v.double(),
+                               active=present)
+    pose = td["robot_pose"].double()
+    for k, step in enumerate((5, 20)):
+        d = ahead[:, step - 1] - pose[:, None, :2]
+        c, s = torch.cos(pose[:, 2:3]), torch.sin(pose[:, 2:3])
+        local = torch.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], -1) * present[..., None]
+        torch.testing.assert_close(forecast[:, :, k].double(), local, atol=1e-5, rtol=0)
+    assert present.any(), "T0(D) has walkers within 6 m of the robot"
+    env.close()
+    from tentarl.envs.gym_env import NavigationGymEnv
+
+    gym = NavigationGymEnv(map="t0d", recipe=cfg, observation="dict", seed=0)
+    obs, _ = gym.reset(seed=0)
+    assert gym.observation_space["walkers_forecast"].shape == (8,) and gym.observation_space.contains(obs)
+    gym.close()
+    for bad, message in [((20, 5), r"increasing ints >= 1 \(steps ahead\), got \[20, 5\]"), ((0,), "got \\[0\\]")]:
+        with pytest.raises(ValueError, match=message):
+            ObservationConfig(walkers=2, walkers_forecast=bad)
+    with pytest.raises(ValueError, match=r"walkers_forecast=\[10\] with observation.walkers=0"):
+        ObservationConfig(walkers_forecast=(10,))
+
+
+def test_protocol_worlds_patrol_surround_caution_detected_forecast_adds_the_forecast():
+    import dataclasses
+
+    from tentarl.training import load_config
+
+    forecast = load_config(["recipe=tentabot_1dcnn_fc", "protocol=worlds_patrol_surround_caution_detected_forecast"])
+    detected = load_config(["recipe=tentabot_1dcnn_fc", "protocol=worlds_patrol_surround_caution_detected"])
+    assert forecast == dataclasses.replace(
+        detected, protocol_name="worlds_patrol_surround_caution_detected_forecast",
+        observation=dataclasses.replace(detected.observation, walkers_forecast=(10, 20)))
+    assert forecast.observation.vector_keys[-1] == "walkers_forecast"

@@ -85,11 +85,14 @@ EXTRA_INPUTS = [("observation.surround_sectors=8", "surround", 5 * 8, "t0s"), ("
                 ("observation.walkers=3 observation.walkers_source=lidar_map observation.tracker.gate=0.5", "walkers", 15,
                  "t0d"),
                 ("observation.walkers=3 observation.walkers_source=lidar_map observation.walkers_stack=3 "
-                 "observation.walkers_skip=2", "walkers", 45, "t0d")]
+                 "observation.walkers_skip=2", "walkers", 45, "t0d"),
+                ("observation.walkers=3 observation.walkers_source=lidar_map observation.walkers_forecast=[10,20]",
+                 "walkers_forecast", 12, "t0d")]
 
 
 @pytest.mark.parametrize(("override", "key", "size", "map_name"), EXTRA_INPUTS,
-                         ids=["surround", "walkers", "tracked_walkers", "detected_walkers", "detected_walkers_stacked"])
+                         ids=["surround", "walkers", "tracked_walkers", "detected_walkers", "detected_walkers_stacked",
+                              "detected_walkers_forecast"])
 def test_a_policy_with_an_extra_input_trains_evaluates_and_exports(tmp_path, override, key, size, map_name):
     from tentarl.evaluation.cli import evaluate
     from tentarl.export import export_policy
@@ -103,8 +106,10 @@ def test_a_policy_with_an_extra_input_trains_evaluates_and_exports(tmp_path, ove
     state = load_checkpoint(run / "checkpoint.pt")
     spec = PolicySpec.from_plain(state["policy_spec"])
     assert spec.observation == config.observation  # what evaluation and export rebuild the inputs from
-    assert spec.vector_keys == ("target", "previous_action", key)
-    assert spec.input_shapes[key] == [size] and spec.vector_dim == 2 + 2 + size
+    extra = ("walkers",) if key == "walkers_forecast" else ()  # the forecast comes with the slots it forecasts
+    assert spec.vector_keys == ("target", "previous_action", *extra, key)
+    assert spec.input_shapes[key] == [size]
+    assert spec.vector_dim == 2 + 2 + size + sum(spec.input_shapes[k][0] for k in extra)
     out = evaluate([f"policy={run}", f"maps=[{map_name}]", "episodes=1", "max_steps=3", "plots=false",
                     f"output_dir={tmp_path / 'eval'}"])
     assert out is not None
@@ -124,7 +129,7 @@ def test_a_policy_with_an_extra_input_trains_evaluates_and_exports(tmp_path, ove
         ort = pytest.importorskip("onnxruntime")
         session = ort.InferenceSession(written["onnx"], providers=["CPUExecutionProvider"])
         names = [i.name for i in session.get_inputs()]
-        assert names == ["frames", "target", "previous_action", key]
+        assert names == ["frames", "target", "previous_action", *extra, key]
         _, onnx_logits = session.run(None, {n: x.numpy() for n, x in zip(names, inputs)})
         torch.testing.assert_close(torch.from_numpy(onnx_logits), expected, rtol=1e-4, atol=1e-4)
     # a spec whose vectors disagree with its observation is refused

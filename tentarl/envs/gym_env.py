@@ -148,7 +148,8 @@ class NavigationGymEnv(gym.Env):
         return diag
 
     def _policy_boxes(self) -> dict[str, spaces.Box]:
-        from tentarl.transforms import FRAMES_KEY, SURROUND_KEY, WALKER_FEATURES, WALKERS_KEY, walker_bounds
+        from tentarl.transforms import (FRAMES_KEY, SURROUND_KEY, WALKER_FEATURES, WALKERS_FORECAST_KEY, WALKERS_KEY,
+                                        walker_bounds)
 
         spec = self._env.observation_spec
         boxes = {}
@@ -162,6 +163,8 @@ class NavigationGymEnv(gym.Env):
                     bounds = np.array([0.0, -math.pi]), np.array([self._map_diagonal(), math.pi])
                 elif key == WALKERS_KEY:  # per slot (x, y) within the range, (vx, vy) unbounded, present 0/1
                     bounds = tuple(b.numpy() for b in walker_bounds(shape[0] // len(WALKER_FEATURES)))
+                elif key == WALKERS_FORECAST_KEY:  # positions ahead relative to the robot: unbounded
+                    bounds = np.full(shape, -np.inf), np.full(shape, np.inf)
                 elif key == "previous_action":  # a row of the action table
                     table = self._base.primitives.actions.double().numpy()
                     bounds = table.min(axis=0), table.max(axis=0)

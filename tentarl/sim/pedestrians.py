@@ -89,8 +89,9 @@ def walker_heading(velocity, previous):
 _FAR = 1.0e6
 
 
-# Obstacle-field tables per (map, resolution, dtype, device, agent radius, sigma): a map's table
-# costs seconds to tabulate and is the same for every environment built on it.
+# Obstacle-field tables per (map geometry, resolution, dtype, device, agent radius, sigma): a map's
+# table costs seconds to tabulate and is the same for every environment (and every simulator of
+# tracked walkers) built on it.
 _FIELD_CACHE: dict[tuple, tuple[float, float, int, int, torch.Tensor]] = {}
 # Routing tables per (map, resolution, number of candidates, dtype, device): goal candidates and
 # their descent directions.
@@ -396,7 +397,9 @@ class PedestrianSimulator:
         meta = torch.zeros(len(maps), 5, **kw)  # x0, y0, W, H, offset
         offset = 0
         for m, i in first.items():
-            key = (m, res, self.dtype, str(self.device), self.agent_radius, self.obstacle_sigma)
+            # the field depends on the map's geometry only (a simulator of tracked walkers shares it)
+            key = (m.bounds, m.walls, m.obstacles, m.num_pedestrians > 0, res, self.dtype, str(self.device),
+                   self.agent_radius, self.obstacle_sigma)
             if key not in _FIELD_CACHE:
                 _FIELD_CACHE[key] = self._field_table(m, i, res)
             x0, y0, w, h, table = _FIELD_CACHE[key]

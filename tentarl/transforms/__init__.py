@@ -12,9 +12,11 @@ Examples:
 from tentarl.transforms.frame_stack import LAYOUTS, SkipFrameStack
 from tentarl.transforms.laser import (LaserImage, LaserRings, LaserScan, LaserSectors, beam_sectors, laser_image, laser_rings,
                                       normalize_scan, ring_edges, sector_ranges)
+from tentarl.transforms.forecast import ForecastWalkers
 from tentarl.transforms.occupancy import OccupancyEncoder, sensor_keys
 from tentarl.transforms.pipeline import (CRITIC_WALKERS_KEY, FRAMES_KEY, OBSERVATION_KINDS, SURROUND_KEY, VECTOR_KEYS,
-                                         WALKER_SOURCES, WALKERS_KEY, ObservationConfig, build_observation_transforms)
+                                         WALKER_SOURCES, WALKERS_FORECAST_KEY, WALKERS_KEY, ObservationConfig,
+                                         build_observation_transforms)
 from tentarl.transforms.privileged import (WALKER_FEATURES, WALKER_RANGE, WalkersInRobotFrame, walker_bounds,
                                           walkers_in_robot_frame, walkers_in_world_frame)
 from tentarl.transforms.robot_state import PreviousAction, TargetObservation, goal_in_robot_frame
@@ -28,6 +30,8 @@ __all__ = [
     "SURROUND_KEY",
     "CRITIC_WALKERS_KEY",
     "WALKERS_KEY",
+    "WALKERS_FORECAST_KEY",
+    "ForecastWalkers",
     "OBSERVATION_KINDS",
     "ObservationConfig",
     "build_observation_transforms",

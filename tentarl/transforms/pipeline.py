@@ -16,7 +16,7 @@ from tentarl.transforms.robot_state import PreviousAction, TargetObservation
 from tentarl.transforms.tracking import TrackedWalkers, TrackerConfig
 
 __all__ = ["ObservationConfig", "OBSERVATION_KINDS", "build_observation_transforms", "lidar_walkers", "FRAMES_KEY", "VECTOR_KEYS",
-           "SURROUND_KEY", "CRITIC_WALKERS_KEY", "WALKERS_KEY", "WALKER_SOURCES"]
+           "SURROUND_KEY", "CRITIC_WALKERS_KEY", "WALKERS_KEY", "WALKERS_FORECAST_KEY", "WALKER_SOURCES"]
 
 OBSERVATION_KINDS = ("tentabot", "laser", "laser_image", "laser_rings")
 #: the key of the stacked observation every network reads
@@ -29,6 +29,8 @@ SURROUND_KEY = "surround"
 CRITIC_WALKERS_KEY = "critic_walkers"
 #: the nearest walkers in the robot frame, read by the policy when ``walkers > 0``
 WALKERS_KEY = "walkers"
+#: the walkers' forecast positions, read by the policy when ``walkers_forecast`` is set
+WALKERS_FORECAST_KEY = "walkers_forecast"
 #: where the policy's walkers come from: the env's ground truth, or a tracker over the LiDAR
 WALKER_SOURCES = ("truth", "lidar", "lidar_map")
 
@@ -77,6 +79,10 @@ class ObservationConfig:
             steps ``walkers_skip`` apart (:class:`~tentarl.transforms.frame_stack.SkipFrameStack`,
             present last), so it sees how they move, not only their present velocity. ``1``: the
             present only.
+        walkers_forecast: with ``walkers``: steps ahead (increasing) at which the policy also
+            reads where each walker slot's walker will be, forecast by the walkers' social force
+            model among the map's walls (:class:`~tentarl.transforms.forecast.ForecastWalkers`,
+            ``"walkers_forecast"``, ``walkers * len(walkers_forecast) * 2`` values). ``()``: none.
         tracker: the LiDAR tracker's settings (:class:`~tentarl.transforms.tracking.TrackerConfig`),
             read by the ``"lidar"`` and ``"lidar_map"`` sources.
 
@@ -111,6 +117,7 @@ class ObservationConfig:
     walkers_source: str = "truth"
     walkers_stack: int = 1
     walkers_skip: int = 1
+    walkers_forecast: tuple[int, ...] = ()
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
 
     def __post_init__(self) -> None:
@@ -139,6 +146,13 @@ class ObservationConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"observation.{name}: must be an int >= 1, got {v!r}")
+        self.walkers_forecast = tuple(self.walkers_forecast)
+        steps = self.walkers_forecast
+        if any(isinstance(k, bool) or not isinstance(k, int) or k < 1 for k in steps) or list(steps) != sorted(set(steps)):
+            raise ValueError(f"observation.walkers_forecast: must be increasing ints >= 1 (steps ahead), got {list(steps)}")
+        if steps and not self.walkers:
+            raise ValueError(f"observation.walkers_forecast={list(steps)} with observation.walkers=0: "
+                             "set the walkers the policy reads (observation.walkers > 0)")
         if self.walkers_stack > 1 and not self.walkers:
             raise ValueError(f"observation.walkers_stack={self.walkers_stack} with observation.walkers=0: "
                              "set the walkers the policy reads (observation.walkers > 0)")
@@ -161,8 +175,11 @@ class ObservationConfig:
             (('target', 'previous_action'), ('target', 'previous_action', 'surround'))
             >>> ObservationConfig(walkers=4).vector_keys
             ('target', 'previous_action', 'walkers')
+            >>> ObservationConfig(walkers=4, walkers_forecast=(10, 20)).vector_keys
+            ('target', 'previous_action', 'walkers', 'walkers_forecast')
         """
-        return VECTOR_KEYS + ((SURROUND_KEY,) if self.surround_sectors else ()) + ((WALKERS_KEY,) if self.walkers else ())
+        return (VECTOR_KEYS + ((SURROUND_KEY,) if self.surround_sectors else ()) + ((WALKERS_KEY,) if self.walkers else ())
+                + ((WALKERS_FORECAST_KEY,) if self.walkers_forecast else ()))
 
     @property
     def critic_keys(self) -> tuple[str, ...]:
@@ -322,6 +339,15 @@ def build_observation_transforms(config: ObservationConfig, env, *, robot: str |
                                         tracker=config.tracker, out_key=walkers_key))
     elif config.walkers:
         transforms.append(WalkersInRobotFrame(slots=config.walkers, out_key=walkers_key))
+    if config.walkers_forecast:
+        from tentarl.transforms.forecast import ForecastWalkers
+
+        if getattr(env, "maps", None) is None or getattr(env, "config", None) is None:
+            raise ValueError("observation.walkers_forecast needs the navigation env (env.maps for the walls, "
+                             "env.config.action_duration for the step time)")
+        transforms.append(ForecastWalkers(env.maps, slots=config.walkers, step_time=env.config.action_duration,
+                                          horizons=config.walkers_forecast, in_key=walkers_key,
+                                          out_key=WALKERS_FORECAST_KEY))
     if config.walkers and config.walkers_stack > 1:
         transforms.append(SkipFrameStack(config.walkers_stack, config.walkers_skip, layout="flat", in_key=walkers_key,
                                          out_key=WALKERS_KEY))
