@@ -10,10 +10,14 @@ compared with where it is then:
 - ``model``: ``PedestrianSimulator.forecast`` without the acceleration (intentions read back
   through the social force model from the present state alone, walkers in steady motion);
 - ``model + acceleration``: the same with each walker's acceleration over the last step (what
-  ``policy=foresight_social`` uses).
+  ``policy=foresight_social`` uses);
+- ``tracks``: the walkers as a tracker would hand them over, on a simulator of tracked walkers
+  (``PedestrianSimulator.for_tracks``: no groups, one model step per env step; what
+  ``ForecastWalkers``, the policy input ``observation.walkers_forecast``, runs), from their exact
+  present positions and velocities.
 
 Prints the mean and 90th-percentile error (m) at each horizon (``--ahead``, steps of 0.15 s)
-and the milliseconds per forecast (all the env's worlds, the longest horizon). A tensor program
+and the milliseconds per forecast (all the env's worlds, the longest horizon) of the last two. A tensor program
 over worlds and walkers per forecast; the loop is over steps ahead, as in the simulator.
 
 Usage:
@@ -35,11 +39,15 @@ from tentarl.envs import make_env
 def measure(world: str, *, envs: int, steps: int, warmup: int, ahead: list[int]) -> dict:
     env = make_env(map=world, num_envs=envs, seed=0, max_steps=steps + max(ahead) + 1, use_depth_camera=False)
     sim, dt, horizon = env.pedestrian_sim, env.config.action_duration, max(ahead)
+    from tentarl.sim.pedestrians import PedestrianSimulator
+
+    tracks = PedestrianSimulator.for_tracks(env.maps, sim.num_pedestrians, dt_internal=dt)
     td = env.reset()
     stand = torch.full((envs,), env.primitives.rest_action_index, dtype=torch.int64)
     times = torch.arange(1, horizon + 1, dtype=torch.float64)[None, :, None, None] * dt
-    positions, active, forecasts = [], [], {"constant velocity": [], "model": [], "model + acceleration": []}
-    previous, seconds = None, 0.0
+    positions, active, forecasts = [], [], {"constant velocity": [], "model": [], "model + acceleration": [],
+                                            "tracks": []}
+    previous, seconds = None, {"model + acceleration": 0.0, "tracks": 0.0}
     for _ in range(steps + horizon):
         walkers = td["pedestrians"].to(torch.float64)
         positions.append(walkers[..., :2])
@@ -51,7 +59,11 @@ def measure(world: str, *, envs: int, steps: int, warmup: int, ahead: list[int])
             tic = time.perf_counter()
             forecasts["model + acceleration"].append(sim.forecast(horizon, dt, acceleration=acceleration)[0]
                                                      .to(torch.float64))
-            seconds += time.perf_counter() - tic
+            seconds["model + acceleration"] += time.perf_counter() - tic
+            tic = time.perf_counter()
+            forecasts["tracks"].append(tracks.forecast(horizon, dt, positions=walkers[..., :2], velocities=walkers[..., 2:4],
+                                                       active=active[-1])[0].to(torch.float64))
+            seconds["tracks"] += time.perf_counter() - tic
         previous = walkers[..., 2:4]
         td = step_mdp(env.step(td.set("action", stand)))
     env.close()
@@ -63,7 +75,8 @@ def measure(world: str, *, envs: int, steps: int, warmup: int, ahead: list[int])
                    for t in range(warmup, steps)]
             err = torch.cat(err)
             errors[(name, k)] = (float(err.mean()), float(err.quantile(0.9)))
-    return {"errors": errors, "ms": 1000 * seconds / steps, "walkers": int(active[0].sum()) / envs}
+    return {"errors": errors, "ms": {k: 1000 * v / steps for k, v in seconds.items()},
+            "walkers": int(active[0].sum()) / envs}
 
 
 def main() -> None:
@@ -85,9 +98,9 @@ def main() -> None:
     print("|" + "---|" * (header.count("|") - 1))
     for world in args.worlds:
         out = measure(world, envs=args.envs, steps=args.steps, warmup=args.warmup, ahead=args.ahead)
-        for name in ("constant velocity", "model", "model + acceleration"):
+        for name in ("constant velocity", "model", "model + acceleration", "tracks"):
             cells = " | ".join(f"{out['errors'][(name, k)][0]:.2f} / {out['errors'][(name, k)][1]:.2f}" for k in args.ahead)
-            ms = f"{out['ms']:.1f}" if name == "model + acceleration" else ""
+            ms = f"{out['ms'][name]:.1f}" if name in out["ms"] else ""
             print(f"| {world} | {out['walkers']:g} | {name} | {cells} | {ms} |", flush=True)
 
 

@@ -43,8 +43,8 @@ class ForecastWalkers(Transform):
         in_key: the walker slots read (after the transform that writes them).
         out_key: output key.
         model_step: the model's longest integration step (s; its ``dt_internal``). ``None``: one
-            step per env step, a third of the cost of the simulator's own 0.05 s for about the
-            same error 3 s ahead (``benchmarks/bench_walker_forecast.py``).
+            step per env step: a third of the cost of the simulator's own 0.05 s, keeping most
+            of the gain over constant velocity 3 s ahead (``benchmarks/bench_walker_forecast.py``).
 
     Examples:
         >>> import torch
