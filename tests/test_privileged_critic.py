@@ -195,7 +195,7 @@ def test_walker_slots_go_back_to_the_world_frame():
     peds = torch.rand(3, 5, 4, generator=gen, dtype=torch.float64) * 4 - 1
     active = torch.rand(3, 5, generator=gen) < 0.7
     rows = walkers_in_robot_frame(pose, velocity, peds, active, slots=6, max_distance=6.0)
-    xy, v, present = walkers_in_world_frame(pose, velocity, rows.flatten(-2))
+    xy, v, present = walkers_in_world_frame(pose, velocity, rows)
     assert present.sum(-1).tolist() == active.sum(-1).tolist()  # all within 6 m; the sixth slot empty
     for world in range(3):
         got = torch.cat([xy[world][present[world]], v[world][present[world]]], -1)
@@ -203,6 +203,8 @@ def test_walker_slots_go_back_to_the_world_frame():
         # nearest first against the given order: compare as sets of rows
         assert torch.allclose(got[got[:, 0].argsort()], want[want[:, 0].argsort()], atol=1e-9)
     assert bool((xy[~present] == 0).all() and (v[~present] == 0).all())
+    with pytest.raises(ValueError, match=r"slots must be \[\.\.\., S, 5\] with the robot pose's batch \[3\], got \[3, 30\]"):
+        walkers_in_world_frame(pose, velocity, rows.flatten(-2))
 
 
 def test_the_policy_reads_where_its_walkers_will_be():
@@ -219,7 +221,7 @@ def test_the_policy_reads_where_its_walkers_will_be():
         td = env.step(td)["next"]
     forecast = td["walkers_forecast"].view(2, 2, 2, 2)  # world, slot, horizon, xy
     # the same as the model's forecast of the slots' walkers, put in the robot frame
-    xy, v, present = walkers_in_world_frame(td["robot_pose"], td["robot_velocity"], td["walkers"])
+    xy, v, present = walkers_in_world_frame(td["robot_pose"], td["robot_velocity"], td["walkers"].view(2, 2, 5))
     tracks = PedestrianSimulator.for_tracks(env.maps, 2, dt_internal=env.config.action_duration)
     ahead, _ = tracks.forecast(20, env.config.action_duration, positions=xy.double(), velocities=v.double(),
                                active=present)

@@ -451,15 +451,16 @@ class ForesightPlanner(Planner):
         if self.future is not None:
             return self.future.window(self.steps + 1, h)
         if self.tracks is not None:  # the detected walkers, in the world frame, run on by the model
-            from tentarl.transforms.privileged import walkers_in_world_frame
+            from tentarl.transforms.privileged import WALKER_FEATURES, walkers_in_world_frame
 
             pose = tensordict.get("robot_pose").to(torch.float64).cpu()
             velocity = tensordict.get("robot_velocity").to(torch.float64).cpu()
             slots = tensordict.get("walkers").to(torch.float64).cpu()
-            xy, v, present = walkers_in_world_frame(pose, velocity, slots)
-            if xy.shape[1] != self.tracks.num_pedestrians:
-                raise ValueError(f"foresight_detected: the env's 'walkers' hold {xy.shape[1]} slots, the planner "
-                                 f"expects foresight.walkers={self.tracks.num_pedestrians}")
+            if slots.shape[-1] != self.tracks.num_pedestrians * len(WALKER_FEATURES):
+                raise ValueError(f"foresight_detected: the env's 'walkers' hold {slots.shape[-1]} values, the planner "
+                                 f"expects foresight.walkers={self.tracks.num_pedestrians} slots of "
+                                 f"{len(WALKER_FEATURES)}")
+            xy, v, present = walkers_in_world_frame(pose, velocity, slots.unflatten(-1, (-1, len(WALKER_FEATURES))))
             pos, vel = self.tracks.forecast(h, self.dt, positions=xy, velocities=v, active=present)
             return pos, _headings(v, vel), present[:, None].expand(-1, h, -1)
         peds, active = _walker_rows(tensordict)

@@ -90,7 +90,8 @@ class ForecastWalkers(Transform):
                              f"got {list(slots.shape)}")
         dtype = self.tracks.dtype
         pose64, velocity64 = pose.to(dtype).cpu(), velocity.to(dtype).cpu()
-        xy, v, present = walkers_in_world_frame(pose64, velocity64, slots.to(dtype).cpu())
+        rows = slots.to(dtype).cpu().unflatten(-1, (self.slots, len(WALKER_FEATURES)))
+        xy, v, present = walkers_in_world_frame(pose64, velocity64, rows)
         ahead, _ = self.tracks.forecast(self.horizons[-1], self.step_time, positions=xy, velocities=v, active=present)
         at = ahead[:, [h - 1 for h in self.horizons]]  # [N, H, S, 2]
         d = at - pose64[:, None, None, :2]

@@ -103,7 +103,8 @@ def walkers_in_world_frame(robot_pose: torch.Tensor, robot_velocity: torch.Tenso
 
     Args:
         robot_pose: ``[..., 3]`` ``(x, y, yaw)``; robot_velocity: ``[..., 2]`` ``(v, w)``.
-        slots: ``[..., S, 5]`` (or flat ``[..., S * 5]``) :data:`WALKER_FEATURES` rows.
+        slots: ``[..., S, 5]`` :data:`WALKER_FEATURES` rows (a flat ``[..., S * 5]`` input:
+            ``slots.unflatten(-1, (-1, 5))``).
 
     Returns:
         ``[..., S, 2]`` positions and velocities in the world frame (zero in empty slots) and
@@ -119,8 +120,9 @@ def walkers_in_world_frame(robot_pose: torch.Tensor, robot_velocity: torch.Tenso
         >>> [round(x, 3) + 0.0 for x in xy[0, 0].tolist() + v[0, 0].tolist()], present.tolist()
         ([1.0, 2.0, 0.0, -1.0], [[True, False]])
     """
-    if slots.shape[-1] != len(WALKER_FEATURES):
-        slots = slots.unflatten(-1, (-1, len(WALKER_FEATURES)))
+    if slots.dim() < 2 or slots.shape[-1] != len(WALKER_FEATURES) or slots.shape[:-2] != robot_pose.shape[:-1]:
+        raise ValueError(f"walkers_in_world_frame: slots must be [..., S, {len(WALKER_FEATURES)}] with the robot "
+                         f"pose's batch {list(robot_pose.shape[:-1])}, got {list(slots.shape)}")
     pose = robot_pose.to(slots.dtype)[..., None, :]
     cos, sin = torch.cos(pose[..., 2]), torch.sin(pose[..., 2])
     present = slots[..., 4] > 0.5
