@@ -74,14 +74,14 @@ import torch
 from torchrl.envs.utils import step_mdp
 
 from tentarl.evaluation.metrics import EpisodeLog
-from tentarl.evaluation.oracle import (FORESIGHT, FORESIGHT_CV, FORESIGHT_PREDICTIONS, FORESIGHT_SOCIAL,
-                                         check_oracle_env_config)
+from tentarl.evaluation.oracle import (FORESIGHT, FORESIGHT_CV, FORESIGHT_DETECTED, FORESIGHT_PREDICTIONS,
+                                         FORESIGHT_SOCIAL, check_oracle_env_config)
 from tentarl.planners.base import Planner
 from tentarl.sim.geodesic import RasterTable
 from tentarl.sim.pedestrians import walker_heading
 
-__all__ = ["FORESIGHT", "FORESIGHT_CV", "FORESIGHT_SOCIAL", "PREDICTIONS", "ForesightConfig", "ForesightPlanner", "WalkerFuture",
-           "foresight_episodes", "record_walker_future"]
+__all__ = ["FORESIGHT", "FORESIGHT_CV", "FORESIGHT_DETECTED", "FORESIGHT_SOCIAL", "PREDICTIONS", "ForesightConfig",
+           "ForesightPlanner", "WalkerFuture", "foresight_episodes", "record_walker_future"]
 
 # the footprint is checked against walls and obstacles as this many discs that cover it (the
 # Turtlebot3's 0.45 x 0.4 m: radius 0.214 m, reaching at most 1.4 cm beyond its sides)
