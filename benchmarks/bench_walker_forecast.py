@@ -20,9 +20,16 @@ Prints the mean and 90th-percentile error (m) at each horizon (``--ahead``, step
 and the milliseconds per forecast (all the env's worlds, the longest horizon) of the last two. A tensor program
 over worlds and walkers per forecast; the loop is over steps ahead, as in the simulator.
 
+``--input-cost`` times instead an env step of ``--envs`` worlds (the ``--worlds`` cycled) with the
+detected protocol's walker input (6 slots from the LiDAR-map detector, the all-round input),
+without and with the forecast as a policy input (``observation.walkers_forecast=[10,20]``),
+random actions, ``--steps`` steps after 5 of warm-up.
+
 Usage:
     python benchmarks/bench_walker_forecast.py [--worlds corridor/1000003@1 office/1000003@1 crowd/1000003@1]
         [--envs 4] [--steps 120] [--warmup 10] [--ahead 5 10 20] [--threads 1]
+    python benchmarks/bench_walker_forecast.py --input-cost --envs 16 --steps 30
+        [--worlds crowd/3@1 corridor/3@1 office/3@1 clutter/3@1]
 """
 
 from __future__ import annotations
@@ -79,6 +86,28 @@ def measure(world: str, *, envs: int, steps: int, warmup: int, ahead: list[int])
             "walkers": int(active[0].sum()) / envs}
 
 
+def input_cost(worlds: list[str], *, envs: int, steps: int) -> None:
+    from tentarl.training.config import recipe_config
+
+    maps = [worlds[i % len(worlds)] for i in range(envs)]
+    base = ["observation.walkers=6", "observation.walkers_source=lidar_map", "observation.surround_sectors=16"]
+    print(f"env step of {envs} worlds ({', '.join(sorted(set(maps)))}), tentabot_1dcnn_fc, {steps} steps")
+    print("| walker input | ms per step |")
+    print("|---|---|")
+    for label, extra in (("detected walkers", []), ("detected walkers + forecast [10, 20]",
+                                                    ["observation.walkers_forecast=[10,20]"])):
+        env = make_env(map=maps, num_envs=envs, seed=0, recipe=recipe_config("tentabot_1dcnn_fc", overrides=base + extra))
+        td, n = env.reset(), int(env.action_spec.space.n)
+        gen = torch.Generator().manual_seed(0)
+        for i in range(steps + 5):
+            if i == 5:
+                tic = time.perf_counter()
+            td.set("action", torch.randint(0, n, (envs,), generator=gen))
+            td = env.step(td)["next"]
+        print(f"| {label} | {(time.perf_counter() - tic) / steps * 1000:.1f} |", flush=True)
+        env.close()
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--worlds", nargs="+", default=["corridor/1000003@1", "office/1000003@1", "crowd/1000003@1"])
@@ -87,10 +116,14 @@ def main() -> None:
     parser.add_argument("--warmup", type=int, default=10)
     parser.add_argument("--ahead", type=int, nargs="+", default=[5, 10, 20])
     parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--input-cost", action="store_true", help="time an env step without and with the forecast input")
     args = parser.parse_args()
     if args.warmup >= args.steps:
         parser.error(f"--warmup ({args.warmup}) must be below --steps ({args.steps})")
     torch.set_num_threads(args.threads)
+    if args.input_cost:
+        input_cost(args.worlds, envs=args.envs, steps=args.steps)
+        return
     print(f"forecast error (m): mean / 90th percentile; {args.envs} episodes per world, the robot standing, "
           f"steps {args.warmup}-{args.steps - 1}; {args.threads} thread(s)")
     header = "| world | walkers per episode | forecast | " + " | ".join(f"{k * 0.15:.2f} s" for k in args.ahead) + " | ms per forecast |"

@@ -257,3 +257,20 @@ def test_protocol_worlds_patrol_surround_caution_detected_forecast_adds_the_fore
         detected, protocol_name="worlds_patrol_surround_caution_detected_forecast",
         observation=dataclasses.replace(detected.observation, walkers_forecast=(10, 20)))
     assert forecast.observation.vector_keys[-1] == "walkers_forecast"
+
+
+def test_the_forecast_names_bad_input():
+    from tentarl.sim.maps import load_map
+    from tentarl.transforms import ForecastWalkers
+
+    t = ForecastWalkers([load_map("t1d")], slots=2, step_time=0.15)
+    good = {"robot_pose": torch.zeros(1, 3), "robot_velocity": torch.zeros(1, 2), "walkers": torch.zeros(1, 10)}
+    for key, value, message in [("walkers", torch.zeros(1, 5), r"'walkers' must be \[1, 10\] \(2 slots\), got \[1, 5\]"),
+                                ("robot_pose", torch.zeros(2, 3), r"'robot_pose' of shape \[2, 3\] for 1 maps"),
+                                ("robot_pose", torch.full((1, 3), math.nan), "'robot_pose' holds non-finite values")]:
+        with pytest.raises(ValueError, match=message):
+            t._call(TensorDict({**good, key: value}, batch_size=[]))
+    with pytest.raises(KeyError, match="the env gives no \\['walkers'\\]"):
+        t._call(TensorDict({k: v for k, v in good.items() if k != "walkers"}, batch_size=[1]))
+    with pytest.raises(ValueError, match=r"horizons must be increasing ints >= 1 \(steps ahead\), got \[\]"):
+        ForecastWalkers([load_map("t1d")], slots=2, step_time=0.15, horizons=())

@@ -30,7 +30,7 @@ __all__ = ["ForecastWalkers"]
 
 
 class ForecastWalkers(Transform):
-    """Writes the walker slots' forecast positions, flat ``[*batch, slots * len(horizons) * 2]``.
+    """Writes the walker slots' forecast positions, flat ``[N, slots * len(horizons) * 2]`` (one world per map).
 
     Per slot, per horizon (in the order given): ``(x, y)`` of the walker's forecast position
     relative to the robot's present pose, in its frame (x ahead, y to the left).
@@ -42,6 +42,8 @@ class ForecastWalkers(Transform):
         horizons: steps ahead to write (each >= 1, increasing).
         in_key: the walker slots read (after the transform that writes them).
         out_key: output key.
+        device: where the model runs (the env's pedestrian simulator's device, so that a CUDA env
+            is not copied to the host every step).
         model_step: the model's longest integration step (s; its ``dt_internal``). ``None``: one
             step per env step: a third of the cost of the simulator's own 0.05 s, keeping most
             of the gain over constant velocity 3 s ahead (``benchmarks/bench_walker_forecast.py``).
@@ -60,7 +62,8 @@ class ForecastWalkers(Transform):
     """
 
     def __init__(self, maps: Sequence, *, slots: int, step_time: float, horizons: Sequence[int] = (10, 20),
-                 in_key: str = "walkers", out_key: str = "walkers_forecast", model_step: float | None = None) -> None:
+                 in_key: str = "walkers", out_key: str = "walkers_forecast", device: str | torch.device = "cpu",
+                 model_step: float | None = None) -> None:
         from tentarl.sim.pedestrians import PedestrianSimulator
 
         if isinstance(slots, bool) or not isinstance(slots, int) or slots < 1:
@@ -76,7 +79,7 @@ class ForecastWalkers(Transform):
         step = self.step_time if model_step is None else model_step
         if not (isinstance(step, (int, float)) and math.isfinite(step) and step > 0):
             raise ValueError(f"ForecastWalkers: model_step must be a finite number > 0 or None, got {model_step!r}")
-        self.tracks = PedestrianSimulator.for_tracks(list(maps), slots, dt_internal=float(step))
+        self.tracks = PedestrianSimulator.for_tracks(list(maps), slots, dt_internal=float(step), device=device)
 
     def _forecast(self, td: TensorDictBase) -> TensorDictBase:
         missing = [k for k in self.in_keys if k not in td.keys(True, True)]
@@ -84,13 +87,19 @@ class ForecastWalkers(Transform):
             raise KeyError(f"ForecastWalkers: the env gives no {missing}; it reads {self.in_keys} (put it after the "
                            "transform that writes the walker slots)")
         pose, velocity, slots = (td.get(k) for k in self.in_keys)
-        width = self.slots * len(WALKER_FEATURES)
-        if slots.shape[-1] != width or slots.shape[:-1] != pose.shape[:-1]:
-            raise ValueError(f"ForecastWalkers: {self.in_keys[2]!r} must be [*batch, {width}] ({self.slots} slots), "
+        width, worlds = self.slots * len(WALKER_FEATURES), self.tracks.num_worlds
+        if tuple(pose.shape[:-1]) != (worlds,):
+            raise ValueError(f"ForecastWalkers: {self.in_keys[0]!r} of shape {list(pose.shape)} for {worlds} maps; "
+                             f"it forecasts a batch of one world per map, [{worlds}, 3]")
+        if tuple(slots.shape) != (worlds, width):
+            raise ValueError(f"ForecastWalkers: {self.in_keys[2]!r} must be [{worlds}, {width}] ({self.slots} slots), "
                              f"got {list(slots.shape)}")
-        dtype = self.tracks.dtype
-        pose64, velocity64 = pose.to(dtype).cpu(), velocity.to(dtype).cpu()
-        rows = slots.to(dtype).cpu().unflatten(-1, (self.slots, len(WALKER_FEATURES)))
+        for key, value in zip(self.in_keys, (pose, velocity, slots)):
+            if not bool(torch.isfinite(value).all()):
+                raise ValueError(f"ForecastWalkers: {key!r} holds non-finite values (nan or inf)")
+        kw = dict(dtype=self.tracks.dtype, device=self.tracks.device)
+        pose64, velocity64 = pose.to(**kw), velocity.to(**kw)
+        rows = slots.to(**kw).unflatten(-1, (self.slots, len(WALKER_FEATURES)))
         xy, v, present = walkers_in_world_frame(pose64, velocity64, rows)
         ahead, _ = self.tracks.forecast(self.horizons[-1], self.step_time, positions=xy, velocities=v, active=present)
         at = ahead[:, [h - 1 for h in self.horizons]]  # [N, H, S, 2]
@@ -98,7 +107,7 @@ class ForecastWalkers(Transform):
         cos, sin = torch.cos(pose64[:, None, None, 2]), torch.sin(pose64[:, None, None, 2])
         local = torch.stack([cos * d[..., 0] + sin * d[..., 1], -sin * d[..., 0] + cos * d[..., 1]], -1)
         local = torch.where(present[:, None, :, None], local, 0.0)  # [N, H, S, 2]
-        out = local.permute(0, 2, 1, 3).reshape(pose.shape[0], -1)  # per slot, per horizon
+        out = local.permute(0, 2, 1, 3).reshape(worlds, -1)  # per slot, per horizon
         td.set(self.out_keys[0], out.to(device=slots.device, dtype=slots.dtype))
         return td
 

@@ -342,12 +342,12 @@ def build_observation_transforms(config: ObservationConfig, env, *, robot: str |
     if config.walkers_forecast:
         from tentarl.transforms.forecast import ForecastWalkers
 
-        if getattr(env, "maps", None) is None or getattr(env, "config", None) is None:
+        if any(getattr(env, name, None) is None for name in ("maps", "config", "pedestrian_sim")):
             raise ValueError("observation.walkers_forecast needs the navigation env (env.maps for the walls, "
-                             "env.config.action_duration for the step time)")
+                             "env.config.action_duration for the step time, env.pedestrian_sim for the device)")
         transforms.append(ForecastWalkers(env.maps, slots=config.walkers, step_time=env.config.action_duration,
                                           horizons=config.walkers_forecast, in_key=walkers_key,
-                                          out_key=WALKERS_FORECAST_KEY))
+                                          out_key=WALKERS_FORECAST_KEY, device=env.pedestrian_sim.device))
     if config.walkers and config.walkers_stack > 1:
         transforms.append(SkipFrameStack(config.walkers_stack, config.walkers_skip, layout="flat", in_key=walkers_key,
                                          out_key=WALKERS_KEY))
